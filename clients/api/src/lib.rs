@@ -1,0 +1,1 @@
+//! Typed API structs (being written).

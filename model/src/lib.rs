@@ -1,0 +1,96 @@
+//! # redres-model: the planning core
+//!
+//! Kinematics, singularities, inverse dynamics and predicted motor currents of any planar 3PRRR
+//! (MODEL.md §1–4), the six metrics of da Silva & Santos (2019) (§5), and four redundancy-resolution
+//! strategies (§6). A library: no I/O, no async, no global state.
+//!
+//! Structure (after pinocchio's Model/Data and crocoddyl's problem/solver splits):
+//! - [`Robot`] is the validated, immutable machine; [`Task`], [`Settings`], [`Carriage`] its inputs.
+//! - [`eval::Evaluator`] owns the preallocated per-sample workspace; its hot loop allocates nothing.
+//! - [`strategies`] pick ζ(t); [`ddp`] is the stage-2 box-DDP solver over a problem of stage models.
+//! - [`plan()`] and [`evaluate()`] are the two entry points, returning a [`Plan`].
+//!
+//! Units are SI everywhere (m, rad, s, kg, N, N·m, A).
+
+pub mod carriage;
+pub mod control;
+pub mod ddp;
+pub mod dynamics;
+pub mod error;
+pub mod eval;
+pub mod kinematics;
+pub mod metrics;
+pub mod num;
+pub mod plan;
+pub mod robot;
+pub mod settings;
+pub mod strategies;
+pub mod task;
+
+pub use carriage::{Carriage, CarriageSpec};
+pub use control::{SolveControl, StopReason};
+pub use error::{ModelError, Result};
+pub use plan::{Plan, SolverReport, SolverStatus, Strategy, Violation, ViolationKind};
+pub use robot::{Robot, RobotSpec};
+pub use settings::Settings;
+pub use task::{Task, TaskSpec};
+
+/// Parse a JSON document, reporting the field path of a type error or unknown field.
+pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(what: &str, text: &str) -> Result<T> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        ModelError::Parse {
+            what: what.to_string(),
+            field: if path == "." { String::new() } else { path },
+            message: e.into_inner().to_string(),
+        }
+    })
+}
+
+/// Parse any serde value (already JSON) with field paths; used by callers holding a
+/// `serde_json::Value` (the service's request bodies).
+pub fn from_value<T: serde::de::DeserializeOwned>(what: &str, value: serde_json::Value) -> Result<T> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        ModelError::Parse {
+            what: what.to_string(),
+            field: if path == "." { String::new() } else { path },
+            message: e.into_inner().to_string(),
+        }
+    })
+}
+
+/// Plan a carriage trajectory for `task` with `strategy`.
+///
+/// Returns a plan whether or not it is feasible (`plan.feasible`, `plan.violations`), and whether
+/// or not its solver converged (`plan.solver.status`). Errors only on invalid settings, or when
+/// `ctl` stopped the solve ([`ModelError::Stopped`]).
+pub fn plan(robot: &Robot, task: &Task, strategy: Strategy, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
+    settings.validate()?;
+    let plan = match strategy {
+        Strategy::NonRedundant => strategies::non_redundant(robot, task, settings, ctl),
+        Strategy::DirectGlobal => strategies::direct_global(robot, task, settings, ctl),
+        Strategy::Local => strategies::local(robot, task, settings, ctl),
+        Strategy::TwoStage => strategies::two_stage(robot, task, settings, ctl),
+    }?;
+    ctl.set_progress(1.0);
+    Ok(plan)
+}
+
+/// Evaluate a given carriage trajectory on `task`: the plan it implies (strategy `"evaluation"`).
+pub fn evaluate(robot: &Robot, task: &Task, carriage: &Carriage, settings: &Settings) -> Result<Plan> {
+    settings.validate()?;
+    if carriage.zeta.len() != task.len() {
+        return Err(ModelError::invalid(
+            "carriage",
+            format!("{} samples", carriage.zeta.len()),
+            format!("must have one sample per task sample ({})", task.len()),
+        ));
+    }
+    let start = std::time::Instant::now();
+    let mut ev = eval::Evaluator::new(robot, task.len(), true);
+    let mut plan = ev.plan(task, carriage, settings, "evaluation");
+    plan.solver = SolverReport::evaluated(start.elapsed().as_secs_f64());
+    Ok(plan)
+}

@@ -1,0 +1,317 @@
+//! The result of planning or evaluating: the plan, its violations and its solver report.
+//!
+//! This is the JSON contract of `INTERFACE.md` ("Result (a plan)"). Per-sample arrays have one row
+//! per sample t₀..t_N. Numbers that are undefined (a sample that is unreachable, a cost of −∞) are
+//! stored as NaN / −∞ internally and written as JSON `null`: a plan never contains NaN text.
+
+use serde::{Deserialize, Serialize};
+
+/// Which strategy produced a plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum Strategy {
+    /// 3RRR baseline: every carriage locked at `zeta_lock`.
+    NonRedundant,
+    /// Quintic carriage motion, six end values optimised globally.
+    DirectGlobal,
+    /// Gradient projection along the task.
+    Local,
+    /// Local scheme, then box-constrained DDP smoothing per carriage.
+    TwoStage,
+}
+
+impl Strategy {
+    /// All strategies, in the order of MODEL.md §6.
+    pub const ALL: [Strategy; 4] = [
+        Strategy::NonRedundant,
+        Strategy::DirectGlobal,
+        Strategy::Local,
+        Strategy::TwoStage,
+    ];
+
+    /// The wire name (`"two_stage"`, ...).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Strategy::NonRedundant => "non_redundant",
+            Strategy::DirectGlobal => "direct_global",
+            Strategy::Local => "local",
+            Strategy::TwoStage => "two_stage",
+        }
+    }
+}
+
+impl std::str::FromStr for Strategy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Strategy::ALL
+            .into_iter()
+            .find(|x| x.as_str() == s)
+            .ok_or_else(|| {
+                format!("unknown strategy {s:?}; expected one of non_redundant, direct_global, local, two_stage")
+            })
+    }
+}
+
+/// Kind of a feasibility violation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum ViolationKind {
+    /// Chain cannot close: |l2 − l3| ≤ dᵢ ≤ l2 + l3 fails (`value` = dᵢ, `limit` = the bound crossed).
+    Unreachable,
+    /// det A changes sign between samples, or κ(A′) > `max_condition` (`value` = κ(A′) or det A).
+    ParallelSingularity,
+    /// sin(βᵢ − θᵢ) changes sign between samples, or |sin(βᵢ − θᵢ)| < `min_serial_sine`.
+    SerialSingularity,
+    /// A carriage outside [ζ_min, ζ_max] (`value` = ζ, `limit` = the bound), m.
+    ZetaLimit,
+    /// |predicted current| above the drive's peak limit at a sample (A).
+    CurrentPeak,
+    /// RMS predicted current over the task above the drive's continuous limit (A).
+    CurrentContinuous,
+}
+
+/// One reason a plan is infeasible.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Violation {
+    /// What is violated.
+    pub kind: ViolationKind,
+    /// Sample index (0-based) where it happens; absent for whole-task limits (continuous current).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample: Option<usize>,
+    /// Time of that sample (s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub t: Option<f64>,
+    /// Chain number, 1..=3, for kinematic violations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chain: Option<usize>,
+    /// Input number, 1..=n (θ₁, θ₂, θ₃, ζ₁, ζ₂, ζ₃), for actuator violations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub input: Option<usize>,
+    /// The offending value (units of the kind).
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub value: f64,
+    /// The limit it violates (units of the kind).
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub limit: f64,
+    /// Human-readable sentence: what, where, by how much.
+    pub message: String,
+}
+
+/// How a solver (or one stage of it) ended. Non-convergence is a result, not an error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum SolverStatus {
+    /// Tolerances met.
+    Converged,
+    /// Stopped by the iteration cap before the tolerances were met.
+    MaxIterations,
+    /// Stopped by the evaluation budget before the tolerances were met.
+    MaxEvaluations,
+    /// No further progress possible (line search failed, step too small, sub-step cap hit).
+    Stalled,
+    /// The search found no point with a finite cost (every candidate singular/unreachable).
+    NoFeasiblePoint,
+    /// Nothing to solve: the trajectory was given (evaluation, non-redundant baseline).
+    Evaluated,
+}
+
+/// Report of one stage of a two-stage solve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct StageReport {
+    /// How the stage ended.
+    pub status: SolverStatus,
+    /// Iterations (stage 1: samples integrated; stage 2: DDP iterations, max over carriages).
+    pub iterations: u64,
+    /// Objective evaluations (stage 1: φ_local evaluations; stage 2: cost evaluations).
+    pub evaluations: u64,
+    /// Wall time of the stage (s).
+    pub wall_time_s: f64,
+    /// Stage 1 only: integration sub-steps in total.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<u64>,
+    /// Free text (e.g. which carriage stalled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+}
+
+/// Solver report carried by every plan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct SolverReport {
+    /// Overall status (two-stage: the worse of its stages).
+    pub status: SolverStatus,
+    /// Iterations of the outer method.
+    pub iterations: u64,
+    /// Objective evaluations in total.
+    pub evaluations: u64,
+    /// Wall time of the whole solve, including the final evaluation (s).
+    pub wall_time_s: f64,
+    /// Local and two-stage: integration sub-steps in total.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<u64>,
+    /// Direct global: the optimum [ζ₁ᴵ, ζ₂ᴵ, ζ₃ᴵ, ζ₁ᶠ, ζ₂ᶠ, ζ₃ᶠ] (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<Vec<f64>>,
+    /// Two-stage: stage 1 (local scheme).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage1: Option<StageReport>,
+    /// Two-stage: stage 2 (box-DDP).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stage2: Option<StageReport>,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub message: Option<String>,
+}
+
+impl SolverReport {
+    /// Report for a plan that needed no solve.
+    pub fn evaluated(wall_time_s: f64) -> Self {
+        SolverReport {
+            status: SolverStatus::Evaluated,
+            iterations: 0,
+            evaluations: 1,
+            wall_time_s,
+            substeps: None,
+            x: None,
+            stage1: None,
+            stage2: None,
+            message: None,
+        }
+    }
+}
+
+/// Per-sample metric traces (MODEL.md §5), one value per sample; `null` where undefined.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct MetricTraces {
+    /// φ1 = −κ(A′).
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub phi1: Vec<f64>,
+    /// φ2: workspace-boundary distance term.
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub phi2: Vec<f64>,
+    /// φ3: carriage travel barrier.
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub phi3: Vec<f64>,
+    /// φ4: carriage-to-platform distance term.
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub phi4: Vec<f64>,
+    /// φ5 = 1/σ_max(T M J⁺).
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub phi5: Vec<f64>,
+    /// κ(J), the condition number of the 3×n Jacobian J = A⁻¹B (Kotlarski et al.'s index).
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub cond_j: Vec<f64>,
+    /// det A (m³·…; sign changes mark parallel singularities).
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub det_a: Vec<f64>,
+}
+
+/// The task-level aggregates that enter the cost (MODEL.md §5): means of φ1..φ5, and φ6.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct MetricSummary {
+    /// Mean of φ1 over the samples (null if −∞).
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub phi1: f64,
+    /// Mean of φ2.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub phi2: f64,
+    /// Mean of φ3.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub phi3: f64,
+    /// Mean of φ4.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub phi4: f64,
+    /// Mean of φ5.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub phi5: f64,
+    /// φ6 = −max |τ| over samples and inputs.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub phi6: f64,
+    /// Worst (largest) κ(A′) over the task.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub max_cond_a: f64,
+    /// Largest |current| (mechanism + rotor) per input over the task (A).
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub max_current: Vec<f64>,
+    /// RMS current (mechanism + rotor) per input over the task (A).
+    #[serde(deserialize_with = "crate::num::de_vec")]
+    pub rms_current: Vec<f64>,
+}
+
+/// A plan: the carriage trajectory chosen by a strategy (or given), everything it implies, and
+/// how it was found. Shapes: N+1 samples; n = 6 inputs (θ₁..θ₃, ζ₁..ζ₃) or 3 for `non_redundant`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Plan {
+    /// `non_redundant`, `direct_global`, `local`, `two_stage`, or `evaluation`.
+    pub strategy: String,
+    /// The robot's `name`, echoed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot_name: Option<String>,
+    /// The task's `name`, echoed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub task_name: Option<String>,
+    /// No sample unreachable or singular, and every limit respected.
+    pub feasible: bool,
+    /// Why not feasible (empty when feasible).
+    pub violations: Vec<Violation>,
+    /// Sample period Δt (s).
+    pub sample_period: f64,
+    /// Sample times (s), [N+1].
+    pub t: Vec<f64>,
+    /// Platform pose [x (m), y (m), α (rad)], [N+1][3].
+    pub pose: Vec<[f64; 3]>,
+    /// Platform velocity [ẋ, ẏ, α̇], [N+1][3].
+    pub pose_dot: Vec<[f64; 3]>,
+    /// Platform acceleration [ẍ, ÿ, α̈], [N+1][3].
+    pub pose_ddot: Vec<[f64; 3]>,
+    /// Active revolute angles θ (rad), [N+1][3]; null at unreachable samples.
+    #[serde(deserialize_with = "crate::num::de_rows")]
+    pub theta: Vec<[f64; 3]>,
+    /// θ̇ (rad/s), [N+1][3].
+    #[serde(deserialize_with = "crate::num::de_rows")]
+    pub theta_dot: Vec<[f64; 3]>,
+    /// θ̈ (rad/s²), [N+1][3].
+    #[serde(deserialize_with = "crate::num::de_rows")]
+    pub theta_ddot: Vec<[f64; 3]>,
+    /// Carriage positions ζ (m), [N+1][3]; the locked values for `non_redundant`.
+    pub zeta: Vec<[f64; 3]>,
+    /// ζ̇ (m/s), [N+1][3].
+    pub zeta_dot: Vec<[f64; 3]>,
+    /// ζ̈ (m/s²), [N+1][3].
+    pub zeta_ddot: Vec<[f64; 3]>,
+    /// Passive absolute angles β of link 2 (rad), [N+1][3].
+    #[serde(deserialize_with = "crate::num::de_rows")]
+    pub beta: Vec<[f64; 3]>,
+    /// Metric traces.
+    pub metrics: MetricTraces,
+    /// Task aggregates of the metrics and currents.
+    pub summary: MetricSummary,
+    /// φ6 = −max |τ| over the task (N·m); null when undefined.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub phi6: f64,
+    /// Weighted cost φ = Σ c_k φ_k (MODEL.md §5); null (−∞) when a sample is singular or unreachable.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    pub cost: f64,
+    /// Actuator torques τ = T·τ_g (N·m), [N+1][n].
+    #[serde(deserialize_with = "crate::num::de_vecs")]
+    pub torque: Vec<Vec<f64>>,
+    /// Predicted motor currents, mechanism part (A), [N+1][n].
+    #[serde(deserialize_with = "crate::num::de_vecs")]
+    pub current: Vec<Vec<f64>>,
+    /// Predicted motor currents, rotor-inertia part (A), [N+1][n].
+    #[serde(deserialize_with = "crate::num::de_vecs")]
+    pub current_rotor: Vec<Vec<f64>>,
+    /// Two-stage only: the stage-1 reference ζᴿ (m), [N+1][3].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_zeta: Option<Vec<[f64; 3]>>,
+    /// How the plan was found.
+    pub solver: SolverReport,
+}
