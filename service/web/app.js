@@ -141,7 +141,7 @@
   }
 
   async function detectRole() {
-    state.role = null; state.roles = null; state.roleKnown = false;
+    state.role = null; state.roles = null; state.roleKnown = false; state.roleProbed = false;
     if (!state.token) { renderRole(); return; }
     // The service tells a token its role at GET /v1/whoami ({role} or {roles: [...]}); an older
     // service without it leaves the role unknown, and the Approve button then relies on the 403.
@@ -155,7 +155,19 @@
           break;
         }
       } catch (e) {
-        if (e.status === 401) { state.role = 'invalid'; break; }
+        if (e.status === 401) { state.role = 'invalid'; renderRole(); return; }
+      }
+    }
+    if (!state.roleKnown) {
+      // No identity endpoint: ask the approval route about a job that cannot exist (the nil UUID).
+      // The service checks the role before looking the job up, so an approver gets 404 and anyone
+      // else 403; nothing is approved either way. Any other answer leaves the role unknown.
+      try {
+        await api('/v1/jobs/00000000-0000-0000-0000-000000000000/approval', { method: 'POST', body: { rig: 'role-probe' } });
+      } catch (e) {
+        if (e.status === 404) { state.roles = ['approver']; state.role = 'approver'; state.roleKnown = true; state.roleProbed = true; }
+        else if (e.status === 403) { state.roles = ['reader']; state.role = 'not approver'; state.roleKnown = true; state.roleProbed = true; }
+        else if (e.status === 401) state.role = 'invalid';
       }
     }
     renderRole();
@@ -169,7 +181,8 @@
     if (!state.roleKnown) { b.textContent = 'token set (role unknown)'; return; }
     const main = ['admin', 'approver', 'planner', 'agent', 'reader'].find((r) => (state.roles || [state.role]).includes(r)) || state.role;
     state.role = main;
-    b.textContent = `role: ${main}`;
+    b.textContent = state.roleProbed ? (main === 'approver' ? 'may approve' : 'may not approve') : `role: ${main}`;
+    b.title = state.roleProbed ? 'the service has no /v1/whoami; this was found by asking the approval route' : '';
     b.classList.add(`role-${state.role}`);
   }
 
@@ -222,7 +235,7 @@
       const tr = h('tr', { 'data-job-id': j.id, 'data-status': j.status, class: j.id === current ? 'current' : '', tabindex: 0, title: j.id },
         h('td', {}, cb),
         h('td', { class: 'mono nowrap' }, shortId(j.id), j.approval ? h('span', { class: 'approved-mark', title: `approved for ${j.approval.rig || '?'}` }, ' ✔') : null),
-        h('td', {}, jobStrategy(j)),
+        h('td', {}, jobStrategy(j), j.feasible === false ? h('span', { class: 'infeasible-mark', title: 'plan infeasible' }, ' ✘') : null),
         h('td', {},
           h('span', { class: `status status-${j.status}` }, j.status),
           h('div', { class: 'progress', 'data-testid': 'job-progress', title: `${pct} %` }, h('div', { class: 'bar', style: `width:${pct}%` }))),
@@ -278,13 +291,15 @@
     return list.map(normalizeExecution).filter(Boolean);
   }
 
-  // An execution record carries, per drive, measured positions and currents. Accept the per-drive
-  // form {drives: [{input, t, position, current}]} (or samples as objects) and the per-sample
-  // form {samples|measured: {t, theta, zeta, current}}.
+  // An execution record carries, per drive, measured positions and currents: the service's
+  // {samples: [{input, t, position, current}]} (clients/api Execution), and, leniently, the same
+  // under `drives`, or a per-sample form {samples|measured: {t, theta, zeta, current}}.
   function normalizeExecution(rec) {
     if (!rec || typeof rec !== 'object') return null;
-    const out = { raw: rec, id: rec.id || rec.execution_id || null, status: rec.status || rec.outcome || '—', rig: rec.rig || null, when: rec.finished_at || rec.started_at || rec.created_at || null, drives: [] };
-    const drives = rec.drives || rec.axes || null;
+    const out = { raw: rec, id: rec.id || rec.execution_id || null, status: rec.status || rec.outcome || '—', rig: rec.rig || null, when: rec.recorded_at || rec.finished_at || rec.started_at || rec.created_at || null, by: rec.recorded_by || null, events: Array.isArray(rec.events) ? rec.events : [], drives: [] };
+    // the service's form: samples = [{input 1..6, t, position, velocity, current}] (one per drive)
+    const perDrive = Array.isArray(rec.samples) && rec.samples.length && rec.samples[0] && Array.isArray(rec.samples[0].t);
+    const drives = perDrive ? rec.samples : rec.drives || rec.axes || null;
     if (Array.isArray(drives)) {
       drives.forEach((d, idx) => {
         let j = isNum(d.input) ? d.input - 1 : isNum(d.index) ? d.index : idx;
@@ -343,9 +358,13 @@
 
   function ticks(lo, hi, count) {
     if (!(hi > lo)) return { list: [lo], step: 1 };
-    const step = niceStep(hi - lo, count);
-    const list = [];
-    for (let v = Math.ceil(lo / step - 1e-9) * step; v <= hi + step * 1e-9; v += step) list.push(Math.abs(v) < step * 1e-9 ? 0 : v);
+    let list = [], step = 0;
+    for (let c = count; c <= count * 4; c *= 2) {
+      step = niceStep(hi - lo, c);
+      list = [];
+      for (let i = Math.ceil(lo / step - 1e-9); i * step <= hi + step * 1e-9; i++) list.push(i === 0 ? 0 : i * step);
+      if (list.length >= 3) break;
+    }
     return { list, step };
   }
 
@@ -885,9 +904,15 @@
   function executionsPanel(bundle, rerender) {
     const ex = bundle.executions || [];
     if (!ex.length) return h('p', { class: 'muted', id: 'executions-none' }, 'No execution records yet.');
-    const sel = h('select', { id: 'execution-select', 'aria-label': 'execution record to overlay' }, ex.map((e, i) => h('option', { value: i, selected: i === (bundle.execIndex || 0) }, `${e.id || '#' + (i + 1)} · ${e.rig || '?'} · ${e.status} · ${fmtTime(e.when)}`)));
+    const sel = h('select', { id: 'execution-select', 'aria-label': 'execution record to overlay' }, ex.map((e, i) => h('option', { value: i, selected: i === (bundle.execIndex || 0) }, `${e.status} on ${e.rig || '?'} · ${fmtTime(e.when)}${e.by ? ' · ' + e.by : ''}${e.events.length ? ' · ' + e.events.length + ' events' : ''}`)));
     sel.addEventListener('change', () => { bundle.execIndex = Number(sel.value); rerender(); });
     return h('div', { id: 'executions', 'data-testid': 'executions' }, h('label', { class: 'inline' }, `${ex.length} execution record${ex.length > 1 ? 's' : ''}; overlaid (dashed): `, sel));
+  }
+
+  function robotNotice(bundle) {
+    const pn = bundle.plan.robot_name, rn = bundle.robot && bundle.robot.name;
+    if (pn && rn && pn !== rn) return h('p', { class: 'error', id: 'robot-mismatch' }, `The plan was made for robot “${pn}”, but only “${rn}” is known to this page: the drawing uses the latter and may not close.`);
+    return null;
   }
 
   function section(title, ...body) {
@@ -927,7 +952,7 @@
       content.replaceChildren(h('div', { id: 'plan-view', 'data-testid': 'plan-view', 'data-state': job.status }, head,
         section('Status',
           h('div', { class: 'progress big' }, h('div', { class: 'bar', style: `width:${pct}%` })),
-          h('p', {}, job.status === 'failed' ? `failed: ${job.error ? (job.error.detail || job.error.title || job.error.code || JSON.stringify(job.error)) : 'no reason given'}` : job.status === 'cancelled' ? 'cancelled' : `${job.status}, ${pct} %`))));
+          h('p', {}, job.status === 'failed' ? `failed: ${job.error ? `${job.error.message || job.error.detail || job.error.title || ''}${job.error.code ? ' [' + job.error.code + ']' : ''}${job.error.field ? ' at ' + job.error.field : ''}` : 'no reason given'}` : job.status === 'cancelled' ? 'cancelled' : `${job.status}, ${pct} %`))));
       if (!TERMINAL.has(job.status)) state.pollTimer = setTimeout(() => showJob(bundle.id), 1000);
       return;
     }
@@ -949,7 +974,7 @@
         h('div', { class: 'drawing-row' }, h('div', { class: 'drawing-box' }, view.el),
           h('div', { class: 'drawing-legend' },
             h('p', {}, 'Grey bars: linear guides, end ticks at the travel limits ζ_min, ζ_max. Coloured blocks: carriages (ζ motors). Coloured links: link 1 from the revolute motor θ; dark: link 2. Blue dashed: platform path (○ start, □ end).'),
-            controls, executionsPanel(bundle, rerender)))),
+            controls, executionsPanel(bundle, rerender), robotNotice(bundle)))),
       section('Joint trajectories', h('div', { class: 'plot-grid' }, byGroup('joints'))),
       section('Motor currents against limits (cf. paper Figs. 4–5)', h('div', { class: 'plot-grid' }, byGroup('currents'))),
       section('Metric traces', h('div', { class: 'plot-grid metrics' }, byGroup('metrics'))));
@@ -984,7 +1009,7 @@
       if (pa && pb) dom = unionExtent(extentOf(pa), extentOf(pb));
       const cell = (spec, which) => {
         if (!spec) return h('div', { class: 'plot-box empty' }, 'not in this plan');
-        const p = lineChart({ ...spec, testid: `${spec.testid}-${which}` }, dom);
+        const p = lineChart({ ...spec, testid: `${spec.testid}-${which}`, width: 600, height: spec.group === 'metrics' ? 250 : spec.height }, dom);
         plots.push(p);
         return h('div', { class: 'plot-box' }, p.el);
       };

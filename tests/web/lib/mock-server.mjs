@@ -42,15 +42,15 @@ export async function startMock({ tokens = { 'p-token': 'planner', 'a-token': 'a
     counter++;
     const id = `0193b${String(counter).padStart(3, '0')}-7c1e-7aaa-8bbb-${crypto.randomBytes(6).toString('hex')}`;
     const created = new Date(Date.now() - (100 - counter) * 60000).toISOString();
-    const job = { id, strategy, status: finished ? 'succeeded' : 'queued', progress: finished ? 1 : 0, created_at: created };
+    const job = { id, status: finished ? 'succeeded' : 'queued', progress: finished ? 1 : 0, strategy, created_at: created, attempts: 1 };
     if (finished) { job.started_at = created; job.finished_at = created; }
-    if (request) job.request = request;
     const rec = { job, plan: makePlan({ robot: request?.robot || robot, task: request?.task || task, strategy, ...opts }), executions: [] };
+    if (finished) job.feasible = rec.plan.feasible;
     jobs.set(id, rec);
     if (!finished) {
       setTimeout(() => { job.status = 'running'; job.started_at = now(); job.progress = 0.3; }, 150);
       setTimeout(() => { job.progress = 0.7; }, 400);
-      setTimeout(() => { job.status = 'succeeded'; job.progress = 1; job.finished_at = now(); }, 700);
+      setTimeout(() => { job.status = 'succeeded'; job.progress = 1; job.finished_at = now(); job.feasible = rec.plan.feasible; }, 700);
     }
     return rec;
   }
@@ -60,10 +60,11 @@ export async function startMock({ tokens = { 'p-token': 'planner', 'a-token': 'a
     const dg = addJob('direct_global', { opts: { zeta0: [0.0, -0.03, 0.03], zeta1: [0.06, -0.05, 0.0], peakScale: 0.8 } });
     const hot = addJob('local', { opts: { zeta0: [0.05, -0.1, 0.08], zeta1: [0.15, 0.0, -0.08], peakScale: 2.2 } });
     const ts = addJob('two_stage');
-    ts.executions.push(makeExecution(ts.plan));
+    ts.executions.push(makeExecution(ts.plan, ts.job.id));
     void dg; void hot;
     const failed = addJob('direct_global');
-    failed.job.status = 'failed'; failed.job.error = { code: 'time_limit', detail: 'per-job time limit of 60 s exceeded' };
+    failed.job.status = 'failed'; failed.job.error = { code: 'time_limit', message: 'per-job time limit of 60 s exceeded' };
+    delete failed.job.feasible;
   }
 
   const server = http.createServer(async (req, res) => {
@@ -100,7 +101,7 @@ export async function startMock({ tokens = { 'p-token': 'planner', 'a-token': 'a
         if (status) all = all.filter((j) => j.status === status);
         let start = 0;
         if (cursor) start = all.findIndex((j) => j.id === cursor) + 1;
-        const items = all.slice(start, start + limit).map(({ request, ...j }) => j);
+        const items = all.slice(start, start + limit);
         const next_cursor = start + limit < all.length ? items[items.length - 1].id : null;
         return json(res, 200, { items, next_cursor });
       }
@@ -112,6 +113,7 @@ export async function startMock({ tokens = { 'p-token': 'planner', 'a-token': 'a
       }
       const jm = /^\/v1\/jobs\/([^/]+)(?:\/(plan|approval|executions|cancel))?$/.exec(p);
       if (jm) {
+        if (jm[2] === 'approval' && req.method === 'POST' && !need('approver')) return; // role first, as the service
         const rec = jobs.get(jm[1]);
         if (!rec) return problem(res, 404, 'job_not_found', 'Not Found', 'no such job');
         const sub = jm[2];

@@ -170,10 +170,10 @@ export function makePlan({ robot, task, strategy = 'two_stage', zeta0 = [0.03, -
   return plan;
 }
 
-/** An execution record: measured ≈ predicted with a lag and noise (per drive: position and current). */
-export function makeExecution(plan, rig = 'rig-1') {
+/** An execution record shaped like clients/api `Execution`: measured ≈ predicted with a lag and noise. */
+export function makeExecution(plan, jobId, rig = 'rig-1') {
   const n = plan.current[0].length;
-  const drives = [];
+  const samples = [];
   for (let j = 0; j < n; j++) {
     const t = [], position = [], current = [];
     for (let k = 0; k < plan.t.length; k += 2) {
@@ -182,7 +182,11 @@ export function makeExecution(plan, rig = 'rig-1') {
       position.push((j < 3 ? plan.theta[kl][j] : plan.zeta[kl][j - 3]) + 0.002 * Math.sin(40 * plan.t[k] + j));
       current.push((plan.current[kl][j] + plan.current_rotor[kl][j]) * 1.05 + 0.15 * Math.sin(70 * plan.t[k] + 2 * j));
     }
-    drives.push({ input: j + 1, name: j < 3 ? `theta${j + 1}` : `zeta${j - 2}`, t, position, current });
+    samples.push({ input: j + 1, t, position, current });
   }
-  return { id: 'exec-1', rig, status: 'completed', started_at: '2026-12-14T23:10:00Z', finished_at: '2026-12-14T23:10:02Z', events: [{ t: 0, kind: 'start' }, { t: 1.3, kind: 'end' }], drives };
+  return {
+    id: '0193c000-0000-7000-8000-00000000e001', job_id: jobId, recorded_by: 'agent', recorded_at: '2026-12-14T23:10:02Z',
+    rig, plan_sha256: '0'.repeat(64), status: 'completed',
+    events: [{ t: 0, kind: 'started' }, { t: 1.3, kind: 'finished' }], samples,
+  };
 }

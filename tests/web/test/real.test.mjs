@@ -1,0 +1,188 @@
+// Must show (issue 3): the review page, served by the real `redres serve`, in headless chromium:
+// it loads a finished two-stage plan of the default task, draws its plots (DOM checks and a
+// screenshot at artifacts/plan.png), an approver's click approves it (and GET /v1/jobs/{id} shows
+// the approval), a planner cannot, and two plans compare side by side.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import net from 'node:net';
+import os from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { openBrowser, login, artifact } from '../lib/browser.mjs';
+import { checkPlanView, checkAnimation, approveViaUi, plotFacts } from '../lib/checks.mjs';
+import { loadJson } from '../lib/plangen.mjs';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const BIN = process.env.REDRES_BIN || path.resolve(here, '..', '..', '..', 'target', 'debug', 'redres');
+const TOKENS = { planner: 'p-token', approver: 'a-token', reader: 'r-token' };
+const SOLVE_TIMEOUT_MS = Number(process.env.REDRES_WEB_SOLVE_TIMEOUT_MS || 600000);
+const skip = !fs.existsSync(BIN) && process.env.REDRES_WEB_ALLOW_NO_BIN === '1' ? `no binary at ${BIN}` : false;
+
+let proc, base, dataDir, browser, log = '';
+const jobs = {};
+
+function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = net.createServer();
+    s.on('error', reject);
+    s.listen(0, '127.0.0.1', () => { const p = s.address().port; s.close(() => resolve(p)); });
+  });
+}
+
+async function call(method, p, token, body) {
+  const res = await fetch(`${base}${p}`, {
+    method, headers: { authorization: `Bearer ${token}`, ...(body ? { 'content-type': 'application/json' } : {}) },
+    body: body ? JSON.stringify(body) : undefined,
+  });
+  const text = await res.text();
+  let json = null;
+  try { json = text ? JSON.parse(text) : null; } catch { json = text; }
+  return { status: res.status, json, headers: res.headers };
+}
+
+async function waitJob(id) {
+  const t0 = Date.now();
+  for (;;) {
+    const r = await call('GET', `/v1/jobs/${id}`, TOKENS.reader);
+    assert.equal(r.status, 200);
+    if (['succeeded', 'failed', 'cancelled'].includes(r.json.status)) return r.json;
+    if (Date.now() - t0 > SOLVE_TIMEOUT_MS) throw new Error(`job ${id} still ${r.json.status} after ${SOLVE_TIMEOUT_MS} ms`);
+    await new Promise((r2) => setTimeout(r2, 250));
+  }
+}
+
+async function submit(strategy) {
+  const r = await call('POST', '/v1/jobs', TOKENS.planner, { task: loadJson('task.default.json'), strategy });
+  assert.equal(r.status, 202, JSON.stringify(r.json));
+  assert.ok(r.json.id);
+  return r.json.id;
+}
+
+before(async () => {
+  if (skip) return;
+  assert.ok(fs.existsSync(BIN), `redres binary not found at ${BIN} (set REDRES_BIN or build it: cargo build -p redres-service)`);
+  dataDir = fs.mkdtempSync(path.join(os.tmpdir(), 'redres-web-'));
+  const port = await freePort();
+  base = `http://127.0.0.1:${port}`;
+  proc = spawn(BIN, ['serve', '--bind', `127.0.0.1:${port}`, '--data-dir', dataDir], {
+    env: { ...process.env, REDRES_TOKENS: Object.entries(TOKENS).map(([r, t]) => `${r}:${t}`).join(',') },
+    stdio: ['ignore', 'pipe', 'pipe'],
+  });
+  proc.stdout.on('data', (d) => { log += d; });
+  proc.stderr.on('data', (d) => { log += d; });
+  const t0 = Date.now();
+  for (;;) {
+    if (proc.exitCode != null) throw new Error(`redres serve exited ${proc.exitCode}:\n${log}`);
+    try { if ((await fetch(`${base}/healthz`)).ok) break; } catch { /* not yet */ }
+    if (Date.now() - t0 > 30000) throw new Error(`redres serve not healthy after 30 s:\n${log}`);
+    await new Promise((r) => setTimeout(r, 100));
+  }
+  jobs.twoStage = await submit('two_stage');
+  jobs.baseline = await submit('non_redundant');
+  jobs.twoStageJob = await waitJob(jobs.twoStage);
+  jobs.baselineJob = await waitJob(jobs.baseline);
+  assert.equal(jobs.twoStageJob.status, 'succeeded', JSON.stringify(jobs.twoStageJob));
+  assert.equal(jobs.baselineJob.status, 'succeeded', JSON.stringify(jobs.baselineJob));
+  jobs.plan = (await call('GET', `/v1/jobs/${jobs.twoStage}/plan`, TOKENS.reader)).json;
+  jobs.robot = (await call('GET', '/v1/robots/default', TOKENS.reader)).json;
+  browser = await openBrowser();
+});
+
+after(async () => {
+  await browser?.close();
+  if (proc && proc.exitCode == null) {
+    proc.kill('SIGTERM');
+    await new Promise((r) => { const t = setTimeout(() => { proc.kill('SIGKILL'); r(); }, 10000); proc.on('exit', () => { clearTimeout(t); r(); }); });
+  }
+  if (dataDir) fs.rmSync(dataDir, { recursive: true, force: true });
+});
+
+test('the page is served at /ui/ with its files', { skip }, async () => {
+  for (const [p, type] of [['/ui/', 'text/html'], ['/ui/app.js', 'javascript'], ['/ui/app.css', 'text/css']]) {
+    const r = await fetch(`${base}${p}`);
+    assert.equal(r.status, 200, p);
+    assert.match(r.headers.get('content-type'), new RegExp(type), p);
+  }
+});
+
+test('approver: two-stage plan drawn, screenshot, approve by click', { skip }, async () => {
+  const { page, errors } = browser;
+  const plan = jobs.plan;
+  assert.equal(plan.strategy, 'two_stage');
+  await login(page, base, TOKENS.approver);
+  // the list shows both jobs; a click opens the two-stage one
+  await page.waitForSelector(`#job-list tr[data-job-id="${jobs.twoStage}"]`);
+  assert.match(await page.textContent(`#job-list tr[data-job-id="${jobs.twoStage}"]`), /two_stage/);
+  await page.click(`#job-list tr[data-job-id="${jobs.twoStage}"] td:nth-child(3)`);
+  await page.waitForSelector('[data-testid=plan-view][data-state=ready]', { timeout: 30000 });
+  assert.equal(await page.getAttribute('#feasibility-badge', 'data-feasible'), String(plan.feasible));
+  const { manipulator } = await checkPlanView(page, { samples: plan.t.length, robot: jobs.robot });
+  assert.equal(manipulator.warning, '', 'every chain closes at t = 0');
+  await checkAnimation(page);
+  await page.$eval('#time-slider', (s) => { s.value = String(Math.round(s.max / 2)); s.dispatchEvent(new Event('input')); });
+  assert.equal(await page.$eval('[data-testid=manipulator] .closure-warning', (e) => e.textContent), '', 'every chain closes mid-task');
+  await page.screenshot({ path: artifact('plan.png'), fullPage: true });
+  for (const id of ['plot-currents-revolute', 'plot-currents-prismatic', 'manipulator']) {
+    await (await page.$(`[data-testid=${id}]`)).screenshot({ path: artifact(`${id}.png`) });
+  }
+
+  if (!plan.feasible) {
+    assert.equal(await page.isDisabled('#approve-button'), true, 'an infeasible plan cannot be approved');
+    throw new Error(`the default two-stage plan is infeasible: ${JSON.stringify(plan.violations.slice(0, 3))}`);
+  }
+  assert.equal(await page.isDisabled('#approve-button'), false);
+  const shown = await approveViaUi(page, 'rig-1');
+  assert.equal(shown.rig, 'rig-1');
+  assert.match(shown.sha, /^[0-9a-f]{64}$/);
+  const job = (await call('GET', `/v1/jobs/${jobs.twoStage}`, TOKENS.reader)).json;
+  assert.ok(job.approval, 'GET /v1/jobs/{id} shows the approval');
+  assert.equal(job.approval.rig, 'rig-1');
+  assert.equal(job.approval.plan_sha256, shown.sha);
+  assert.equal(job.approval.approved_by, shown.by);
+  assert.equal(await page.isDisabled('#approve-button'), true, 'approved: button disabled');
+  await page.screenshot({ path: artifact('plan-approved.png'), fullPage: false });
+  assert.deepEqual(errors.filter((e) => !/Failed to load resource/.test(e)), []);
+});
+
+test('the non-redundant baseline is shown infeasible and cannot be approved', { skip }, async () => {
+  const { page } = browser;
+  await login(page, base, TOKENS.approver, `#/jobs/${jobs.baseline}`);
+  await page.waitForSelector('[data-testid=plan-view][data-state=ready]', { timeout: 30000 });
+  const feasible = (await call('GET', `/v1/jobs/${jobs.baseline}/plan`, TOKENS.reader)).json.feasible;
+  assert.equal(await page.getAttribute('#feasibility-badge', 'data-feasible'), String(feasible));
+  if (!feasible) {
+    assert.ok((await page.$$('#violations-table tbody tr')).length >= 1);
+    assert.equal(await page.isDisabled('#approve-button'), true);
+  }
+});
+
+test('planner: approve button absent or disabled, and the service refuses', { skip }, async () => {
+  const { page } = browser;
+  await login(page, base, TOKENS.planner, `#/jobs/${jobs.twoStage}`);
+  await page.waitForSelector('[data-testid=plan-view][data-state=ready]', { timeout: 30000 });
+  const btn = await page.$('#approve-button');
+  assert.ok(btn === null || (await btn.isDisabled()), 'no enabled approve button for a planner');
+  const r = await call('POST', `/v1/jobs/${jobs.baseline}/approval`, TOKENS.planner, { rig: 'rig-1' });
+  assert.equal(r.status, 403);
+});
+
+test('compare two plans side by side on equal scales', { skip }, async () => {
+  const { page } = browser;
+  await login(page, base, TOKENS.reader);
+  for (const id of [jobs.twoStage, jobs.baseline]) {
+    await page.waitForSelector(`#job-list tr[data-job-id="${id}"]`);
+    await page.check(`#job-list tr[data-job-id="${id}"] [data-testid=compare-check]`);
+  }
+  await page.click('#compare-button');
+  await page.waitForSelector('[data-testid=compare-view]', { timeout: 30000 });
+  for (const id of ['plot-zeta', 'plot-theta', 'plot-currents-revolute', 'plot-metric-phi1']) {
+    const fa = await plotFacts(page, `${id}-a`), fb = await plotFacts(page, `${id}-b`);
+    assert.ok(fa.series[0].points >= jobs.plan.t.length * 0.95, `${id}-a points`);
+    assert.deepEqual(fa.yticks, fb.yticks, `${id}: same y scale`);
+    assert.deepEqual(fa.xticks, fb.xticks, `${id}: same x scale`);
+  }
+  assert.equal((await page.$$('[data-testid=manipulator-a], [data-testid=manipulator-b]')).length, 2);
+  await page.screenshot({ path: artifact('compare.png'), fullPage: true });
+});
