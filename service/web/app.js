@@ -272,6 +272,10 @@
     clearTimeout(state.pollTimer);
     renderJobs();
     const content = $('#content');
+    if (state.route.kind !== 'home' && !state.token) {
+      content.replaceChildren(h('div', { class: 'placeholder', id: 'need-token' }, h('p', {}, 'Enter a token above to load this view.')));
+      return;
+    }
     if (state.route.kind === 'job') await showJob(state.route.id);
     else if (state.route.kind === 'compare') await showCompare(state.route.a, state.route.b);
     else {
@@ -420,7 +424,7 @@
     const legendRows = legendItems.length ? row + 1 : 0;
     const m = { l: 66, r: 18, t: 30 + legendRows * 19 + (legendRows ? 4 : 0), b: 46 };
     const ext = extentOf(spec);
-    const xd = dom && dom.x ? dom.x : ext.x;
+    const xd = dom && dom.x ? dom.x : spec.xDomain || ext.x;
     const xDom = Number.isFinite(xd[0]) && xd[1] > xd[0] ? xd : [0, 1];
     const yDom = padDomain(dom && dom.y ? dom.y : ext.y);
     const pw = W - m.l - m.r, ph = H - m.t - m.b;
@@ -488,6 +492,14 @@
       if (y < m.t - 2 || y > m.t + ph + 2) continue;
       svg.append(s('text', { x: m.l + pw - 4, y: hl.y >= 0 ? y - 4 : y + 13, 'text-anchor': 'end', class: 'limit-label', fill: hl.color || '#b00020', text: hl.text }));
     }
+    // violation times: red marks along the top edge
+    const marks = s('g', { class: 'violation-marks' });
+    for (const v of spec.vmarks || []) {
+      if (!isNum(v.t) || v.t < xDom[0] || v.t > xDom[1]) continue;
+      const x = sx(v.t);
+      marks.append(s('path', { d: `M${x - 5},${m.t} L${x + 5},${m.t} L${x},${m.t + 8} Z`, class: 'vmark' }, s('title', { text: `${v.kind} at t = ${v.t.toFixed(3)} s` })));
+    }
+    svg.append(marks);
     if (spec.note) svg.append(s('text', { x: m.l + pw / 2, y: m.t + ph / 2, 'text-anchor': 'middle', class: 'plot-note', text: spec.note }));
     const cursor = s('line', { x1: m.l, y1: m.t, x2: m.l, y2: m.t + ph, class: 'cursor', visibility: 'hidden' });
     svg.append(cursor);
@@ -600,6 +612,9 @@
       if (!Array.isArray(M[key])) continue;
       specs.push({ testid: `plot-metric-${key}`, group: 'metrics', title, yLabel: yl, width: 420, height: 230, series: [{ label: yl, color: '#333', x: t, y: M[key].map((v) => (isNum(v) ? v : null)), width: 2 }], legend: [] });
     }
+    const T = t[t.length - 1];
+    const vmarks = (plan.violations || []).filter((v) => isNum(v.t)).slice(0, 200);
+    for (const sp of specs) { sp.xDomain = [t[0], T]; sp.vmarks = vmarks; }
     return specs;
   }
 
@@ -967,9 +982,10 @@
     const root = h('div', { id: 'plan-view', 'data-testid': 'plan-view', 'data-state': 'ready', 'data-strategy': plan.strategy, 'data-feasible': String(!!plan.feasible) },
       head,
       h('div', { class: 'top-grid plan-top' },
-        section('Feasibility', feasibilityBadge(plan), approvalPanel(bundle, rerender), violationsTable(plan)),
+        section('Feasibility', feasibilityBadge(plan), approvalPanel(bundle, rerender), plan.feasible || !(plan.violations || []).length ? violationsTable(plan) : h('p', { class: 'muted' }, 'See the violations below; red marks on the plots show when they happen.')),
         section('Cost and metrics', metricSummary(plan), currentTable(plan, robot)),
         section('Solver', solverReport(plan), h('p', { class: 'muted small' }, `${plan.t.length} samples, Δt = ${fmt(plan.sample_period * 1000, 1)} ms, T = ${fmt(T, 3)} s · task ${plan.task_name || '—'} · robot ${plan.robot_name || robot.name || '—'}`))),
+      plan.feasible || !(plan.violations || []).length ? null : section('Violations', violationsTable(plan)),
       section('Manipulator along the task',
         h('div', { class: 'drawing-row' }, h('div', { class: 'drawing-box' }, view.el),
           h('div', { class: 'drawing-legend' },
