@@ -503,14 +503,28 @@
     if (spec.note) svg.append(s('text', { x: m.l + pw / 2, y: m.t + ph / 2, 'text-anchor': 'middle', class: 'plot-note', text: spec.note }));
     const cursor = s('line', { x1: m.l, y1: m.t, x2: m.l, y2: m.t + ph, class: 'cursor', visibility: 'hidden' });
     svg.append(cursor);
-    return {
+    svg.classList.add('seekable');
+    svg.addEventListener('click', (ev) => {
+      const t = chart.timeAt(ev.clientX);
+      if (t != null && state.anim && state.anim.setT) state.anim.setT(t);
+    });
+    const chart = {
       el: svg,
+      // time under a client x coordinate (for click-to-seek), or null outside the plot area
+      timeAt(clientX) {
+        const r = svg.getBoundingClientRect();
+        if (!r.width) return null;
+        const x = ((clientX - r.left) * W) / r.width;
+        if (x < m.l || x > m.l + pw) return null;
+        return xDom[0] + ((x - m.l) / pw) * (xDom[1] - xDom[0]);
+      },
       setTime(t) {
         if (!isNum(t) || t < xDom[0] || t > xDom[1]) { cursor.setAttribute('visibility', 'hidden'); return; }
         const x = sx(t).toFixed(1);
         cursor.setAttribute('x1', x); cursor.setAttribute('x2', x); cursor.setAttribute('visibility', 'visible');
       },
     };
+    return chart;
   }
 
   const col = (rows, j, scale = 1) => (rows || []).map((r) => (r && isNum(r[j]) ? r[j] * scale : null));
@@ -989,7 +1003,7 @@
       section('Manipulator along the task',
         h('div', { class: 'drawing-row' }, h('div', { class: 'drawing-box' }, view.el),
           h('div', { class: 'drawing-legend' },
-            h('p', {}, 'Grey bars: linear guides, end ticks at the travel limits ζ_min, ζ_max. Coloured blocks: carriages (ζ motors). Coloured links: link 1 from the revolute motor θ; dark: link 2. Blue dashed: platform path (○ start, □ end).'),
+            h('p', {}, 'Grey bars: linear guides, end ticks at the travel limits ζ_min, ζ_max. Coloured blocks: carriages (ζ motors). Coloured links: link 1 from the revolute motor θ; dark: link 2. Blue dashed: platform path (○ start, □ end). Click in any plot to move to that time.'),
             controls, executionsPanel(bundle, rerender), robotNotice(bundle)))),
       section('Joint trajectories', h('div', { class: 'plot-grid' }, byGroup('joints'))),
       section('Motor currents against limits (cf. paper Figs. 4–5)', h('div', { class: 'plot-grid' }, byGroup('currents'))),

@@ -113,3 +113,13 @@ export async function approveViaUi(page, rig) {
     sha: e.querySelector('[data-field=plan_sha256]')?.textContent,
   }));
 }
+
+/** Clicking in a plot moves the animation to that time. */
+export async function checkSeek(page, testid = 'plot-theta') {
+  const el = await page.$(`[data-testid=${testid}]`);
+  await el.scrollIntoViewIfNeeded();
+  const box = await el.boundingBox();
+  await page.mouse.click(box.x + box.width * 0.75, box.y + box.height * 0.5);
+  const v = Number(await page.$eval('#time-slider', (s) => s.value)), max = Number(await page.$eval('#time-slider', (s) => s.max));
+  assert.ok(v > max * 0.55 && v < max * 0.95, `seek moved the slider to ${v}/${max}`);
+}

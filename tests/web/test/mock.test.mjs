@@ -4,7 +4,7 @@ import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { startMock } from '../lib/mock-server.mjs';
 import { openBrowser, login, artifact } from '../lib/browser.mjs';
-import { checkPlanView, checkAnimation, approveViaUi, plotFacts } from '../lib/checks.mjs';
+import { checkPlanView, checkAnimation, checkSeek, approveViaUi, plotFacts } from '../lib/checks.mjs';
 import { loadJson } from '../lib/plangen.mjs';
 
 let mock, browser;
@@ -47,6 +47,7 @@ test('plan view: plots, manipulator, limits, execution overlay, animation, appro
   assert.equal(cur.series.filter((s) => /measured/.test(s.kind)).length, 3);
   assert.ok((await plotFacts(page, 'plot-zeta')).series.some((s) => /reference/.test(s.kind)), 'stage-1 reference drawn');
   await checkAnimation(page);
+  await checkSeek(page);
   await page.$eval('#time-slider', (s) => { s.value = String(Math.round(s.max / 2)); s.dispatchEvent(new Event('input')); });
   await page.screenshot({ path: artifact('mock-plan.png'), fullPage: true });
   assert.equal(await page.isDisabled('#approve-button'), false);

@@ -11,7 +11,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { openBrowser, login, artifact } from '../lib/browser.mjs';
-import { checkPlanView, checkAnimation, approveViaUi, plotFacts } from '../lib/checks.mjs';
+import { checkPlanView, checkAnimation, checkSeek, approveViaUi, plotFacts } from '../lib/checks.mjs';
 import { loadJson } from '../lib/plangen.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -121,6 +121,7 @@ test('approver: two-stage plan drawn, screenshot, approve by click', { skip }, a
   const { manipulator } = await checkPlanView(page, { samples: plan.t.length, robot: jobs.robot });
   assert.equal(manipulator.warning, '', 'every chain closes at t = 0');
   await checkAnimation(page);
+  await checkSeek(page);
   await page.$eval('#time-slider', (s) => { s.value = String(Math.round(s.max / 2)); s.dispatchEvent(new Event('input')); });
   assert.equal(await page.$eval('[data-testid=manipulator] .closure-warning', (e) => e.textContent), '', 'every chain closes mid-task');
   await page.screenshot({ path: artifact('plan.png'), fullPage: true });
