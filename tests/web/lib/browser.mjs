@@ -16,10 +16,12 @@ export async function openBrowser({ width = 1600, height = 1000 } = {}) {
   });
   const page = ctx.pages()[0] || (await ctx.newPage());
   const errors = [];
+  const requests = [];
+  page.on('request', (r) => requests.push(r.url()));
   page.on('pageerror', (e) => errors.push(`pageerror: ${e.message}`));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });
   return {
-    ctx, page, errors,
+    ctx, page, errors, requests,
     async close() { await ctx.close(); fs.rmSync(dir, { recursive: true, force: true }); },
   };
 }

@@ -57,6 +57,8 @@ test('plan view: plots, manipulator, limits, execution overlay, animation, appro
   assert.equal(mock.jobs.get(ts.job.id).job.approval.rig, 'rig-7');
   assert.equal(await page.isDisabled('#approve-button'), true, 'already approved');
   assert.deepEqual(errors.filter((e) => !/Failed to load resource/.test(e)), []);
+  const foreign = browser.requests.filter((u) => !u.startsWith(mock.url) && !u.startsWith('data:'));
+  assert.deepEqual(foreign, [], 'offline: nothing fetched from elsewhere');
 });
 
 test('infeasible plan: badge, violations table, approve disabled', async () => {

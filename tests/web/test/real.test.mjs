@@ -145,6 +145,8 @@ test('approver: two-stage plan drawn, screenshot, approve by click', { skip }, a
   assert.equal(await page.isDisabled('#approve-button'), true, 'approved: button disabled');
   await page.screenshot({ path: artifact('plan-approved.png'), fullPage: false });
   assert.deepEqual(errors.filter((e) => !/Failed to load resource/.test(e)), []);
+  const foreign = browser.requests.filter((u) => !u.startsWith(base) && !u.startsWith('data:'));
+  assert.deepEqual(foreign, [], 'offline: nothing fetched from elsewhere');
 });
 
 test('the non-redundant baseline is shown infeasible and cannot be approved', { skip }, async () => {
