@@ -409,19 +409,28 @@
    * x, y, dash, width, legend}], hlines: [{y, label, color, dash}], note}. dom: optional
    * {x: [lo, hi], y: [lo, hi]} (for comparisons on equal scales).
    */
-  function lineChart(spec, dom) {
-    const W = spec.width || 600, H = spec.height || 300;
-    const legendItems = spec.legend || spec.series.filter((x) => x.legend !== false).map((x) => ({ label: x.label, color: x.color, dash: x.dash, width: x.width }));
-    // legend rows: wrap when an item would pass the right edge
-    const legendPos = [];
+  const legendItemsOf = (spec) => spec.legend || spec.series.filter((x) => x.legend !== false).map((x) => ({ label: x.label, color: x.color, dash: x.dash, width: x.width }));
+
+  // legend rows: wrap when an item would pass the right edge
+  function legendLayout(items, W) {
+    const pos = [];
     let lx = 66, row = 0;
-    for (const it of legendItems) {
+    for (const it of items) {
       const w = 34 + 7 * it.label.length;
       if (lx + w > W - 10 && lx > 66) { row++; lx = 66; }
-      legendPos.push([lx, row]);
+      pos.push([lx, row]);
       lx += w;
     }
-    const legendRows = legendItems.length ? row + 1 : 0;
+    return { pos, rows: items.length ? row + 1 : 0 };
+  }
+
+  function lineChart(spec, dom) {
+    const W = spec.width || 600, H = spec.height || 300;
+    const legendItems = legendItemsOf(spec);
+    const lay = legendLayout(legendItems, W);
+    const legendPos = lay.pos;
+    // a comparison gives both charts the same legend height, so their plot areas match
+    const legendRows = Math.max(lay.rows, spec.legendRows || 0);
     const m = { l: 66, r: 18, t: 30 + legendRows * 19 + (legendRows ? 4 : 0), b: 46 };
     const ext = extentOf(spec);
     const xd = dom && dom.x ? dom.x : spec.xDomain || ext.x;
@@ -628,7 +637,7 @@
     }
     const T = t[t.length - 1];
     const vmarks = (plan.violations || []).filter((v) => isNum(v.t)).slice(0, 200);
-    for (const sp of specs) { sp.xDomain = [t[0], T]; sp.vmarks = vmarks; }
+    for (const sp of specs) { sp.xDomain = [t[0], T]; sp.vmarks = vmarks; sp.plan_strategy = plan.strategy; }
     return specs;
   }
 
@@ -1037,13 +1046,27 @@
       const pa = sA.find((x) => x.testid === id), pb = sB.find((x) => x.testid === id);
       let dom = null;
       if (pa && pb) dom = unionExtent(extentOf(pa), extentOf(pb));
+      const rowsOf = (sp) => (sp ? legendLayout(legendItemsOf(sp), sp.width || 600).rows : 0);
+      const legendRows = Math.max(rowsOf(pa), rowsOf(pb));
       const cell = (spec, which) => {
         if (!spec) return h('div', { class: 'plot-box empty' }, 'not in this plan');
-        const p = lineChart({ ...spec, testid: `${spec.testid}-${which}`, width: 600, height: spec.group === 'metrics' ? 250 : spec.height }, dom);
+        const p = lineChart({ ...spec, testid: `${spec.testid}-${which}`, legendRows, title: `${which.toUpperCase()}: ${spec.title}` }, dom);
         plots.push(p);
         return h('div', { class: 'plot-box' }, p.el);
       };
-      rows.push(h('div', { class: 'compare-row', 'data-plot': id }, cell(pa, 'a'), cell(pb, 'b')));
+      const group = (pa || pb).group;
+      if (group === 'metrics') {
+        // metric traces: both plans in one chart (A solid, B dashed), easier to compare than two
+        const srs = [];
+        if (pa) srs.push({ ...pa.series[0], label: `A ${pa.plan_strategy || ''}`.trim(), color: '#0072B2', width: 2.2 });
+        if (pb) srs.push({ ...pb.series[0], label: `B ${pb.plan_strategy || ''}`.trim(), color: '#D55E00', dash: '7 4', width: 2.2 });
+        const spec = { ...(pa || pb), testid: `${id}-ab`, series: srs, legend: null, vmarks: [], width: 460, height: 250 };
+        const p = lineChart(spec, dom);
+        plots.push(p);
+        rows.push({ group, el: h('div', { class: 'plot-box', 'data-plot': id }, p.el) });
+        continue;
+      }
+      rows.push({ group, el: h('div', { class: 'compare-row', 'data-plot': id }, cell(pa, 'a'), cell(pb, 'b')) });
     }
     const box = bounds([A, B]);
     const vA = manipulatorView(A, { testid: 'manipulator-a', box }), vB = manipulatorView(B, { testid: 'manipulator-b', box });
@@ -1080,7 +1103,9 @@
           h('div', {}, h('h4', {}, 'A'), feasibilityBadgeFor(A.plan, 'a'), violationsTable(A.plan)),
           h('div', {}, h('h4', {}, 'B'), feasibilityBadgeFor(B.plan, 'b'), violationsTable(B.plan))))),
       section('Manipulators (same scale)', h('div', { class: 'compare-row' }, h('div', { class: 'drawing-box' }, h('h4', {}, link(A, 'A')), vA.el), h('div', { class: 'drawing-box' }, h('h4', {}, link(B, 'B')), vB.el)), controls),
-      section('Plots, A left and B right', rows)));
+      section('Joint trajectories, A left and B right', rows.filter((r) => r.group === 'joints').map((r) => r.el)),
+      section('Motor currents against limits, A left and B right', rows.filter((r) => r.group === 'currents').map((r) => r.el)),
+      section('Metric traces, A solid and B dashed', h('div', { class: 'plot-grid metrics' }, rows.filter((r) => r.group === 'metrics').map((r) => r.el)))));
     state.anim.setT(0);
   }
 

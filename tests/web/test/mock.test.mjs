@@ -94,7 +94,7 @@ test('compare two plans side by side on equal scales', async () => {
   await page.check(`#job-list tr[data-job-id="${b.job.id}"] [data-testid=compare-check]`);
   await page.click('#compare-button');
   await page.waitForSelector('[data-testid=compare-view]');
-  for (const id of ['plot-zeta', 'plot-theta', 'plot-currents-revolute', 'plot-currents-prismatic', 'plot-metric-phi1']) {
+  for (const id of ['plot-zeta', 'plot-theta', 'plot-currents-revolute', 'plot-currents-prismatic']) {
     const fa = await plotFacts(page, `${id}-a`), fb = await plotFacts(page, `${id}-b`);
     assert.ok(fa.series[0].points > 100 && fb.series[0].points > 100);
     assert.deepEqual(fa.yticks, fb.yticks, `${id}: same y scale`);
@@ -102,6 +102,8 @@ test('compare two plans side by side on equal scales', async () => {
   }
   // local (peakScale 2.2) is over its peak current: the summary marks it
   assert.equal(await page.$$eval('[data-testid=manipulator-a], [data-testid=manipulator-b]', (e) => e.length), 2);
+  const m1 = await plotFacts(page, 'plot-metric-phi1-ab');
+  assert.deepEqual(m1.series.map((x) => x.label[0]), ['A', 'B'], 'metric traces of both plans in one chart');
   assert.match(await page.textContent('#compare-table'), /max \|i\| ζ3/);
   assert.equal(await page.getAttribute('#feasibility-badge-b', 'data-feasible'), 'false');
   await page.screenshot({ path: artifact('mock-compare.png'), fullPage: true });

@@ -180,12 +180,14 @@ test('compare two plans side by side on equal scales', { skip }, async () => {
   }
   await page.click('#compare-button');
   await page.waitForSelector('[data-testid=compare-view]', { timeout: 30000 });
-  for (const id of ['plot-zeta', 'plot-theta', 'plot-currents-revolute', 'plot-metric-phi1']) {
+  for (const id of ['plot-zeta', 'plot-theta', 'plot-currents-revolute']) {
     const fa = await plotFacts(page, `${id}-a`), fb = await plotFacts(page, `${id}-b`);
     assert.ok(fa.series[0].points >= jobs.plan.t.length * 0.95, `${id}-a points`);
     assert.deepEqual(fa.yticks, fb.yticks, `${id}: same y scale`);
     assert.deepEqual(fa.xticks, fb.xticks, `${id}: same x scale`);
   }
   assert.equal((await page.$$('[data-testid=manipulator-a], [data-testid=manipulator-b]')).length, 2);
+  const m1 = await plotFacts(page, 'plot-metric-phi1-ab');
+  assert.deepEqual(m1.series.map((x) => x.label[0]), ['A', 'B'], 'metric traces of both plans in one chart');
   await page.screenshot({ path: artifact('compare.png'), fullPage: true });
 });
