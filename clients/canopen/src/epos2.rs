@@ -1,0 +1,205 @@
+//! maxon EPOS2 specifics: object indices, operation modes, the PVT interpolation data record
+//! (0x20C1) of Interpolated Position Mode, the interpolation buffer status bits, and the
+//! emergency codes the agent reacts to.
+//!
+//! # What was verified, and where
+//! Verified against maxon's *EPOS Application Note "Interpolation Position Mode"* (Edition
+//! December 2008, for EPOS2 50/5 firmware ≥ 0x2101), pages 7–16, read as stored public copies
+//! (manualshive.com / manualmachine.com mirrors) through the search tool:
+//! - IPM is operation mode **7** (0x6060), "as specified in DSP 402 V3.0" (p. 7).
+//! - Interpolation data record **0x20C1:00**, write-only, PDO-mappable, complex data structure
+//!   0x0040 of 8 bytes: **position int32 (LSB) [position units, qc], velocity int24 [velocity
+//!   units, rpm], time uint8 [ms] (MSB)**; "normally mapped to a RxPDO with transmission type
+//!   255" (pp. 7, 11, 12).
+//! - "A data record with time = 0 changes the state to Interpolation inactive without any
+//!   error"; "in the Interpolation active state at least two data records have to be in the
+//!   FIFO, otherwise a Queue underflow Emergency will be launched and the drive changes to
+//!   Fault reaction state" (p. 12).
+//! - The FIFO is a circular buffer of **64 entries** (p. 8); 0x60C4:02 actual buffer size,
+//!   0x60C4:03 organisation (0 = FIFO), 0x60C4:04 buffer position (used entries, 0..64, RO in
+//!   effect), 0x60C4:05 size of data record = 8 (pp. 8, 16).
+//! - 0x20C4:01 interpolation buffer status (u16): bit 0 underflow warning, 1 overflow warning,
+//!   2 velocity warning, 3 acceleration warning, 8 underflow error, 9 overflow error,
+//!   (10, 11 velocity/acceleration error: the mirror's table is garbled there), 14 buffer
+//!   enabled, 15 ip mode active; 0x20C4:02 underflow warning level (default 4), 0x20C4:03
+//!   overflow warning level (default 60) (pp. 12–13).
+//! - Controlword bit 4 "enable ip mode" (0 → inactive, 1 → active), bit 8 halt; statusword
+//!   bit 12 "ip mode active", bit 10 target reached (p. 10).
+//! - An error during interpolation makes the EPOS2 react as for that error (disable, switch on
+//!   disabled); IPM restarts only through Operation enabled again (p. 21).
+//!
+//! # Not verified (taken from the issue text or recalled; check on the real drive)
+//! - EMCY **0xFF0C** for IPM buffer underflow (from the issue; the error-code table of the
+//!   firmware specification was not found). **0xFF0B** for overflow is a guess by analogy.
+//! - 0x60C0 interpolation sub-mode value **-1** selecting PVT (cubic spline); 0x60C4:06 "buffer
+//!   clear" (0 = clear/disable, 1 = enable).
+//! - Current actual value at **0x6078** as int16 in mA (EPOS2 may prefer 0x2027 averaged).
+//! - Following error EMCY 0x8611 and heartbeat error 0x8130 are the generic CiA 402/301 codes.
+//! - Which record the first segment starts from: this implementation (agent and simulator
+//!   alike) treats every record as the *end point* of a segment whose duration it carries, the
+//!   first segment starting at the drive's position when bit 4 rises.
+
+use crate::error::{Error, Result};
+
+/// Object indices used by the agent and the simulator.
+pub mod obj {
+    /// Device type (u32).
+    pub const DEVICE_TYPE: u16 = 0x1000;
+    /// Error register (u8).
+    pub const ERROR_REGISTER: u16 = 0x1001;
+    /// Manufacturer device name (visible string; read with a segmented upload).
+    pub const DEVICE_NAME: u16 = 0x1008;
+    /// Consumer heartbeat time (array of u32: node << 16 | ms).
+    pub const HEARTBEAT_CONSUMER: u16 = 0x1016;
+    /// Producer heartbeat time (u16 ms).
+    pub const HEARTBEAT_PRODUCER: u16 = 0x1017;
+    /// Identity object.
+    pub const IDENTITY: u16 = 0x1018;
+    /// First RPDO communication parameter.
+    pub const RPDO_COMM: u16 = 0x1400;
+    /// First RPDO mapping parameter.
+    pub const RPDO_MAP: u16 = 0x1600;
+    /// First TPDO communication parameter.
+    pub const TPDO_COMM: u16 = 0x1800;
+    /// First TPDO mapping parameter.
+    pub const TPDO_MAP: u16 = 0x1A00;
+    /// Interpolation data record (8 bytes, PVT).
+    pub const INTERPOLATION_DATA_RECORD: u16 = 0x20C1;
+    /// Interpolation status (sub 1 status u16, sub 2 underflow warning level, sub 3 overflow).
+    pub const INTERPOLATION_STATUS: u16 = 0x20C4;
+    /// Controlword (u16).
+    pub const CONTROLWORD: u16 = 0x6040;
+    /// Statusword (u16).
+    pub const STATUSWORD: u16 = 0x6041;
+    /// Modes of operation (i8).
+    pub const MODES_OF_OPERATION: u16 = 0x6060;
+    /// Modes of operation display (i8).
+    pub const MODES_OF_OPERATION_DISPLAY: u16 = 0x6061;
+    /// Position demand value (i32 qc).
+    pub const POSITION_DEMAND: u16 = 0x6062;
+    /// Position actual value (i32 qc).
+    pub const POSITION_ACTUAL: u16 = 0x6064;
+    /// Following error window (u32 qc).
+    pub const FOLLOWING_ERROR_WINDOW: u16 = 0x6065;
+    /// Velocity actual value (i32 rpm).
+    pub const VELOCITY_ACTUAL: u16 = 0x606C;
+    /// Current actual value (i16 mA) — see the module docs.
+    pub const CURRENT_ACTUAL: u16 = 0x6078;
+    /// Target position (i32 qc, profile position mode).
+    pub const TARGET_POSITION: u16 = 0x607A;
+    /// Maximal profile velocity (u32 rpm).
+    pub const MAX_PROFILE_VELOCITY: u16 = 0x607F;
+    /// Profile velocity (u32 rpm).
+    pub const PROFILE_VELOCITY: u16 = 0x6081;
+    /// Profile acceleration (u32 rpm/s).
+    pub const PROFILE_ACCELERATION: u16 = 0x6083;
+    /// Profile deceleration (u32 rpm/s).
+    pub const PROFILE_DECELERATION: u16 = 0x6084;
+    /// Quick stop deceleration (u32 rpm/s).
+    pub const QUICK_STOP_DECELERATION: u16 = 0x6085;
+    /// Interpolation sub mode select (i16).
+    pub const INTERPOLATION_SUBMODE: u16 = 0x60C0;
+    /// Interpolation data configuration (sub 1..6).
+    pub const INTERPOLATION_DATA_CONFIG: u16 = 0x60C4;
+}
+
+/// Operation modes (0x6060).
+pub mod mode {
+    /// Profile position mode.
+    pub const PROFILE_POSITION: i8 = 1;
+    /// Interpolated position mode (verified: 7).
+    pub const INTERPOLATED_POSITION: i8 = 7;
+    /// 0x60C0 value for PVT cubic interpolation (not verified).
+    pub const SUBMODE_PVT: i16 = -1;
+}
+
+/// 0x20C4:01 interpolation buffer status bits.
+pub mod ipm_status {
+    /// Bit 0: underflow warning level reached.
+    pub const UNDERFLOW_WARNING: u16 = 1 << 0;
+    /// Bit 1: overflow warning level reached.
+    pub const OVERFLOW_WARNING: u16 = 1 << 1;
+    /// Bit 8: underflow error (trajectory aborted).
+    pub const UNDERFLOW_ERROR: u16 = 1 << 8;
+    /// Bit 9: overflow error (trajectory aborted).
+    pub const OVERFLOW_ERROR: u16 = 1 << 9;
+    /// Bit 14: buffer enabled.
+    pub const BUFFER_ENABLED: u16 = 1 << 14;
+    /// Bit 15: ip mode active.
+    pub const IP_MODE_ACTIVE: u16 = 1 << 15;
+}
+
+/// Emergency codes the agent reacts to (see the module docs for which are verified).
+pub mod emcy {
+    /// IPM buffer underflow (from the issue; not verified).
+    pub const IPM_BUFFER_UNDERFLOW: u16 = 0xFF0C;
+    /// IPM buffer overflow (guess; not verified).
+    pub const IPM_BUFFER_OVERFLOW: u16 = 0xFF0B;
+    /// Following error (CiA 402 generic).
+    pub const FOLLOWING_ERROR: u16 = 0x8611;
+    /// Heartbeat / life guard error (CiA 301 generic).
+    pub const HEARTBEAT_ERROR: u16 = 0x8130;
+    /// Overcurrent (CiA 301 class 0x23xx).
+    pub const OVERCURRENT: u16 = 0x2310;
+    /// CAN bus off (CiA 301 0x8140 "recovered from bus off").
+    pub const CAN_BUS_OFF: u16 = 0x8140;
+}
+
+/// Number of entries of the EPOS2 IPM FIFO (verified: 64).
+pub const IPM_BUFFER_SIZE: usize = 64;
+
+/// Limits of the int24 velocity field.
+pub const VELOCITY_MIN: i32 = -(1 << 23);
+/// See [`VELOCITY_MIN`].
+pub const VELOCITY_MAX: i32 = (1 << 23) - 1;
+
+/// One PVT reference point: the end point of a segment and that segment's duration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PvtRecord {
+    /// Absolute position, quad counts.
+    pub position: i32,
+    /// Velocity at the point, motor rpm (int24 on the wire).
+    pub velocity: i32,
+    /// Duration of the segment ending here, ms (0 = end of motion).
+    pub time_ms: u8,
+}
+
+impl PvtRecord {
+    /// A record; fails if `velocity` does not fit int24.
+    pub fn new(position: i32, velocity: i32, time_ms: u8) -> Result<Self> {
+        if !(VELOCITY_MIN..=VELOCITY_MAX).contains(&velocity) {
+            return Err(Error::OutOfRange {
+                what: "PVT velocity (int24 rpm)",
+                value: velocity as i64,
+            });
+        }
+        Ok(Self {
+            position,
+            velocity,
+            time_ms,
+        })
+    }
+
+    /// The 8-byte little-endian wire form: bytes 0..4 position, 4..7 velocity, 7 time.
+    pub fn encode(&self) -> [u8; 8] {
+        let p = self.position.to_le_bytes();
+        let v = self.velocity.to_le_bytes();
+        [p[0], p[1], p[2], p[3], v[0], v[1], v[2], self.time_ms]
+    }
+
+    /// Decodes the wire form; exactly 8 bytes are required.
+    pub fn decode(b: &[u8]) -> Result<Self> {
+        let b: [u8; 8] = b.try_into().map_err(|_| Error::Malformed {
+            what: "PVT record",
+            detail: format!("{} bytes, need 8", b.len()),
+        })?;
+        let position = i32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        // Sign-extend the 24-bit velocity.
+        let velocity = i32::from_le_bytes([b[4], b[5], b[6], 0]) << 8 >> 8;
+        Ok(Self {
+            position,
+            velocity,
+            time_ms: b[7],
+        })
+    }
+}
