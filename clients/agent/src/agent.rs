@@ -1,0 +1,190 @@
+//! The agent loop: lease the next approved job, fetch its plan, verify its hash against the
+//! approval, check it against the rig's limits (refusing with a reason, before any CAN frame),
+//! execute it, and upload the record — keeping records in an outbox (memory, and a spool
+//! directory if configured) until the service accepts them, so a service outage never stops
+//! or loses an execution.
+
+use crate::config::AgentConfig;
+use crate::engine;
+use crate::error::Result;
+use crate::hash;
+use crate::motion;
+use crate::plan::Plan;
+use crate::record::ExecutionRecord;
+use crate::service::ServiceClient;
+use redres_canopen::Transport;
+use std::future::Future;
+use std::path::PathBuf;
+use std::pin::Pin;
+use std::sync::Arc;
+
+/// Opens the CAN transport for one execution (called only once a plan passed every check).
+pub type TransportFactory =
+    Box<dyn Fn() -> Pin<Box<dyn Future<Output = Result<Arc<dyn Transport>>> + Send>> + Send + Sync>;
+
+/// The agent.
+pub struct Agent<S: ServiceClient> {
+    /// Configuration.
+    pub cfg: AgentConfig,
+    /// The service.
+    pub service: S,
+    transport: TransportFactory,
+    outbox: Vec<(String, ExecutionRecord)>,
+    spool: Option<PathBuf>,
+}
+
+/// What one pass of the loop did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Pass {
+    /// No job was available (or the service was unreachable).
+    Idle,
+    /// A job was handled; its record (uploaded or queued).
+    Handled {
+        job: String,
+        record: ExecutionRecord,
+    },
+}
+
+impl<S: ServiceClient> Agent<S> {
+    /// An agent using `transport` to reach the drives.
+    pub fn new(cfg: AgentConfig, service: S, transport: TransportFactory) -> Result<Self> {
+        let spool = cfg.spool_dir.as_ref().map(PathBuf::from);
+        let mut a = Self {
+            cfg,
+            service,
+            transport,
+            outbox: Vec::new(),
+            spool,
+        };
+        a.load_spool()?;
+        Ok(a)
+    }
+
+    fn load_spool(&mut self) -> Result<()> {
+        let Some(dir) = &self.spool else {
+            return Ok(());
+        };
+        std::fs::create_dir_all(dir)?;
+        let mut files: Vec<_> = std::fs::read_dir(dir)?
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .collect();
+        files.sort();
+        for p in files {
+            if p.extension().is_some_and(|e| e == "json") {
+                let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&p)?)?;
+                if let (Some(job), Some(rec)) =
+                    (v.get("job").and_then(|j| j.as_str()), v.get("record"))
+                {
+                    let rec: ExecutionRecord = serde_json::from_value(rec.clone())?;
+                    self.outbox.push((job.to_string(), rec));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn spool_path(&self, job: &str) -> Option<PathBuf> {
+        let safe: String = job
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        self.spool.as_ref().map(|d| d.join(format!("{safe}.json")))
+    }
+
+    fn enqueue(&mut self, job: &str, rec: ExecutionRecord) -> Result<()> {
+        if let Some(p) = self.spool_path(job) {
+            let v = serde_json::json!({"job": job, "record": rec});
+            std::fs::write(p, serde_json::to_vec(&v)?)?;
+        }
+        self.outbox.push((job.to_string(), rec));
+        Ok(())
+    }
+
+    /// Records waiting for the service.
+    pub fn pending(&self) -> usize {
+        self.outbox.len()
+    }
+
+    /// Tries to upload every queued record; keeps the ones that fail.
+    pub async fn flush(&mut self) {
+        let mut keep = Vec::new();
+        for (job, rec) in std::mem::take(&mut self.outbox) {
+            match self.service.upload_execution(&job, &rec).await {
+                Ok(()) => {
+                    if let Some(p) = self.spool_path(&job) {
+                        let _ = std::fs::remove_file(p);
+                    }
+                    tracing::info!(job, "execution record uploaded");
+                }
+                Err(e) => {
+                    tracing::warn!(job, "upload failed, will retry: {e}");
+                    keep.push((job, rec));
+                }
+            }
+        }
+        self.outbox = keep;
+    }
+
+    /// Checks a leased plan; `Err(record)` is a refusal (nothing was sent on the bus).
+    pub fn check(
+        &self,
+        plan_json: &serde_json::Value,
+        approved_sha: &str,
+    ) -> std::result::Result<motion::MotionPlan, ExecutionRecord> {
+        let actual = hash::plan_sha256(plan_json);
+        let refuse = |c: String| ExecutionRecord::refused(&self.cfg.rig, Some(actual.clone()), c);
+        if !hash::verify(plan_json, approved_sha) {
+            return Err(refuse(format!(
+                "plan hash mismatch: approved {approved_sha}, received plan hashes to {actual}"
+            )));
+        }
+        let plan = Plan::from_json(plan_json).map_err(|e| refuse(e.to_string()))?;
+        motion::prepare(&self.cfg, &plan)
+            .map_err(|r| refuse(format!("over a rig limit: {}", r.reason)))
+    }
+
+    /// One pass: flush the outbox, lease, check, execute, queue + flush the record.
+    pub async fn run_once(&mut self) -> Result<Pass> {
+        self.flush().await;
+        let lease = match self.service.lease(&self.cfg.rig).await {
+            Ok(Some(l)) => l,
+            Ok(None) => return Ok(Pass::Idle),
+            Err(e) => {
+                tracing::warn!("lease failed: {e}");
+                return Ok(Pass::Idle);
+            }
+        };
+        let job = lease.job_id.clone();
+        let record = match self.service.fetch_plan(&job).await {
+            Err(e) => ExecutionRecord::refused(
+                &self.cfg.rig,
+                None,
+                format!("could not fetch the plan: {e}"),
+            ),
+            Ok(plan_json) => match self.check(&plan_json, &lease.plan_sha256) {
+                Err(refusal) => refusal,
+                Ok(m) => match (self.transport)().await {
+                    Err(e) => ExecutionRecord::refused(
+                        &self.cfg.rig,
+                        Some(lease.plan_sha256.clone()),
+                        format!("CAN transport unavailable: {e}"),
+                    ),
+                    Ok(t) => {
+                        engine::execute(t, &self.cfg, &m, Some(lease.plan_sha256.clone())).await
+                    }
+                },
+            },
+        };
+        tracing::info!(job, status = ?record.status, cause = ?record.cause, "job handled");
+        self.enqueue(&job, record.clone())?;
+        self.flush().await;
+        Ok(Pass::Handled { job, record })
+    }
+}

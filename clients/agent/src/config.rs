@@ -1,0 +1,343 @@
+//! Agent configuration (TOML): the service, the rig id, the CAN transport, and for each of the
+//! six drives its node id, the input it drives, its encoder, gear, screw lead and the rig's own
+//! limits. Units: SI joint units (rad, m, rad/s, m/s, rad/s², m/s², A), counts in quad counts
+//! per motor revolution, times in ms.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Which CAN transport the agent uses.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TransportConfig {
+    /// SocketCAN interface on the lab PC.
+    Socketcan {
+        /// Interface name, e.g. `can0`.
+        interface: String,
+    },
+    /// cannelloni over TCP (a gateway, or `redres-rig-sim`).
+    Cannelloni {
+        /// `host:port`.
+        address: String,
+    },
+    /// The simulated rig, in-process (`--dry-run` forces this).
+    Sim,
+}
+
+/// The six inputs of the 3PRRR: revolute θ1..θ3 and carriages ζ1..ζ3.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Input {
+    /// θ1 (rad).
+    Theta1,
+    /// θ2 (rad).
+    Theta2,
+    /// θ3 (rad).
+    Theta3,
+    /// ζ1 (m).
+    Zeta1,
+    /// ζ2 (m).
+    Zeta2,
+    /// ζ3 (m).
+    Zeta3,
+}
+
+impl Input {
+    /// All six, in plan column order of `torque`/`current` (θ1..θ3, ζ1..ζ3).
+    pub const ALL: [Input; 6] = [
+        Input::Theta1,
+        Input::Theta2,
+        Input::Theta3,
+        Input::Zeta1,
+        Input::Zeta2,
+        Input::Zeta3,
+    ];
+    /// True for the carriages (prismatic, metres).
+    pub fn is_prismatic(self) -> bool {
+        matches!(self, Input::Zeta1 | Input::Zeta2 | Input::Zeta3)
+    }
+    /// Chain index 0..=2.
+    pub fn chain(self) -> usize {
+        match self {
+            Input::Theta1 | Input::Zeta1 => 0,
+            Input::Theta2 | Input::Zeta2 => 1,
+            Input::Theta3 | Input::Zeta3 => 2,
+        }
+    }
+    /// Column in a six-column per-input array (θ1..θ3, ζ1..ζ3).
+    pub fn column(self) -> usize {
+        self.chain() + if self.is_prismatic() { 3 } else { 0 }
+    }
+    /// Name as in the config (`theta1` ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Input::Theta1 => "theta1",
+            Input::Theta2 => "theta2",
+            Input::Theta3 => "theta3",
+            Input::Zeta1 => "zeta1",
+            Input::Zeta2 => "zeta2",
+            Input::Zeta3 => "zeta3",
+        }
+    }
+}
+
+/// One drive (axis).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AxisConfig {
+    /// The input this drive moves.
+    pub input: Input,
+    /// CANopen node id (1..=127).
+    pub node: u8,
+    /// Quad counts per motor revolution (4 × encoder lines).
+    pub counts_per_rev: f64,
+    /// Gear ratio N (motor turns per output turn / per screw turn).
+    pub gear_ratio: f64,
+    /// Screw lead K, m per screw revolution (carriages only).
+    #[serde(default)]
+    pub screw_lead: Option<f64>,
+    /// Motor position (qc) at input value 0.
+    #[serde(default)]
+    pub offset_counts: i64,
+    /// Lowest allowed input position (rad or m).
+    pub position_min: f64,
+    /// Highest allowed input position (rad or m).
+    pub position_max: f64,
+    /// Largest |velocity| (rad/s or m/s).
+    pub velocity_max: f64,
+    /// Largest |acceleration| (rad/s² or m/s²).
+    pub acceleration_max: f64,
+    /// Largest |predicted motor current| of the plan (A).
+    pub current_max: f64,
+    /// Largest motor speed (rpm).
+    #[serde(default = "default_rpm_max")]
+    pub motor_rpm_max: f64,
+}
+
+fn default_rpm_max() -> f64 {
+    5000.0
+}
+
+/// Bus timing and safety parameters.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Timing {
+    /// SYNC period, ms (TPDOs with position/current are sampled at each SYNC).
+    pub sync_period_ms: u64,
+    /// Drive heartbeat period (0x1017), ms.
+    pub heartbeat_period_ms: u16,
+    /// The agent declares a drive lost after this much silence, ms.
+    pub heartbeat_timeout_ms: u64,
+    /// Node id the agent uses for its own heartbeat (drives consume it via 0x1016).
+    pub master_node_id: u8,
+    /// Agent heartbeat period, ms.
+    pub master_heartbeat_ms: u64,
+    /// Drives fault if the agent's heartbeat is missing this long, ms.
+    pub master_heartbeat_timeout_ms: u16,
+    /// PVT records queued in each drive before the start (≤ 64).
+    pub prefill: usize,
+    /// COB-ID of the group RPDO carrying the controlword to all six drives.
+    pub group_cob_id: u16,
+    /// A drive that misses this many consecutive TPDOs is treated as lost.
+    pub max_missed_tpdos: u32,
+    /// Following error window written to 0x6065, qc.
+    pub following_error_window: u32,
+    /// Quick-stop deceleration written to 0x6085, rpm/s.
+    pub quick_stop_deceleration: u32,
+    /// Pre-positioning profile velocity (0x6081), rpm.
+    pub preposition_velocity: u32,
+    /// Pre-positioning acceleration/deceleration (0x6083/0x6084), rpm/s.
+    pub preposition_acceleration: u32,
+    /// Give up pre-positioning after this long, ms.
+    pub preposition_timeout_ms: u64,
+    /// Pre-positioning is done when every axis is this close to its target, qc.
+    pub preposition_tolerance: f64,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Self {
+            sync_period_ms: 5,
+            heartbeat_period_ms: 10,
+            heartbeat_timeout_ms: 35,
+            master_node_id: 127,
+            master_heartbeat_ms: 10,
+            master_heartbeat_timeout_ms: 100,
+            prefill: 32,
+            group_cob_id: 0x37F,
+            max_missed_tpdos: 2,
+            following_error_window: 2000,
+            quick_stop_deceleration: 50_000,
+            preposition_velocity: 2000,
+            preposition_acceleration: 20_000,
+            preposition_timeout_ms: 20_000,
+            preposition_tolerance: 20.0,
+        }
+    }
+}
+
+/// The whole agent configuration.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AgentConfig {
+    /// Base URL of the redres service, e.g. `http://lab-server:8080`.
+    pub service_url: String,
+    /// Bearer token with the `agent` role.
+    pub token: String,
+    /// Rig id used for leases and approvals.
+    pub rig: String,
+    /// Poll interval when no job is available, ms.
+    #[serde(default = "default_poll")]
+    pub poll_interval_ms: u64,
+    /// Directory where records wait until the service accepts them (optional).
+    #[serde(default)]
+    pub spool_dir: Option<String>,
+    /// CAN transport.
+    pub transport: TransportConfig,
+    /// Timing and safety.
+    #[serde(default)]
+    pub timing: Timing,
+    /// The six drives.
+    pub axes: Vec<AxisConfig>,
+}
+
+fn default_poll() -> u64 {
+    1000
+}
+
+impl AgentConfig {
+    /// Reads and validates a TOML file.
+    pub fn load(path: &Path) -> Result<Self> {
+        let s = std::fs::read_to_string(path)
+            .map_err(|e| Error::Config(format!("{}: {e}", path.display())))?;
+        Self::from_toml(&s).map_err(|e| Error::Config(format!("{}: {e}", path.display())))
+    }
+
+    /// Parses and validates TOML text.
+    pub fn from_toml(s: &str) -> Result<Self> {
+        let c: Self = toml::from_str(s).map_err(|e| Error::Config(e.to_string()))?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Checks the six axes: each input once, distinct node ids in 1..=126, positive scales,
+    /// a screw lead exactly for the carriages, sane limits.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |m: String| Err(Error::Config(m));
+        if self.axes.len() != 6 {
+            return bad(format!("need 6 axes, have {}", self.axes.len()));
+        }
+        for inp in Input::ALL {
+            if self.axes.iter().filter(|a| a.input == inp).count() != 1 {
+                return bad(format!(
+                    "input {} must be driven by exactly one axis",
+                    inp.name()
+                ));
+            }
+        }
+        let mut ids: Vec<u8> = self.axes.iter().map(|a| a.node).collect();
+        ids.sort();
+        ids.dedup();
+        if ids.len() != 6
+            || ids
+                .iter()
+                .any(|&n| n == 0 || n > 126 || n == self.timing.master_node_id)
+        {
+            return bad("node ids must be distinct, 1..=126, and not the agent's".into());
+        }
+        for a in &self.axes {
+            let name = a.input.name();
+            if !(a.counts_per_rev > 0.0 && a.gear_ratio > 0.0) {
+                return bad(format!("{name}: counts_per_rev and gear_ratio must be > 0"));
+            }
+            match (a.input.is_prismatic(), a.screw_lead) {
+                (true, Some(k)) if k > 0.0 => {}
+                (true, _) => return bad(format!("{name}: a carriage needs screw_lead > 0")),
+                (false, Some(_)) => return bad(format!("{name}: screw_lead only for carriages")),
+                (false, None) => {}
+            }
+            if !(a.position_min < a.position_max
+                && a.velocity_max > 0.0
+                && a.acceleration_max > 0.0
+                && a.current_max > 0.0
+                && a.motor_rpm_max > 0.0)
+            {
+                return bad(format!("{name}: limits must be ordered and positive"));
+            }
+        }
+        let t = &self.timing;
+        if t.prefill < 2 || t.prefill > 60 || t.sync_period_ms == 0 {
+            return bad("timing: prefill must be 2..=60 and sync_period_ms > 0".into());
+        }
+        Ok(())
+    }
+
+    /// The axis of `input`.
+    pub fn axis(&self, input: Input) -> &AxisConfig {
+        // validate() guarantees exactly one.
+        self.axes
+            .iter()
+            .find(|a| a.input == input)
+            .unwrap_or(&self.axes[0])
+    }
+
+    /// The prototype rig (PARAMETERS.md: N = 3.5, K = 10 mm, 4096 qc/rev assumed, 5 A
+    /// continuous / 10 A peak, ζ within ±0.25 m) on the simulated transport, nodes 1..=6 =
+    /// θ1, θ2, θ3, ζ1, ζ2, ζ3.
+    pub fn example() -> Self {
+        let axes = Input::ALL
+            .iter()
+            .enumerate()
+            .map(|(i, &input)| {
+                let p = input.is_prismatic();
+                AxisConfig {
+                    input,
+                    node: i as u8 + 1,
+                    counts_per_rev: 4096.0,
+                    gear_ratio: 3.5,
+                    screw_lead: p.then_some(0.01),
+                    offset_counts: 0,
+                    position_min: if p { -0.25 } else { -std::f64::consts::PI },
+                    position_max: if p { 0.25 } else { std::f64::consts::PI },
+                    velocity_max: if p { 0.5 } else { 6.0 },
+                    acceleration_max: if p { 5.0 } else { 60.0 },
+                    current_max: 10.0,
+                    motor_rpm_max: 6000.0,
+                }
+            })
+            .collect();
+        Self {
+            service_url: "http://127.0.0.1:8080".into(),
+            token: "agent-token".into(),
+            rig: "rig-1".into(),
+            poll_interval_ms: 1000,
+            spool_dir: None,
+            transport: TransportConfig::Sim,
+            timing: Timing::default(),
+            axes,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn example_round_trips_through_toml_and_validates() {
+        let c = AgentConfig::example();
+        let s = toml::to_string(&c).unwrap();
+        assert_eq!(AgentConfig::from_toml(&s).unwrap(), c);
+    }
+
+    #[test]
+    fn rejects_duplicate_inputs_and_missing_lead() {
+        let mut c = AgentConfig::example();
+        c.axes[1].input = Input::Theta1;
+        assert!(c.validate().is_err());
+        let mut c = AgentConfig::example();
+        c.axes[4].screw_lead = None;
+        assert!(c.validate().unwrap_err().to_string().contains("zeta2"));
+    }
+}

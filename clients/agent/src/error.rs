@@ -1,0 +1,30 @@
+//! The one error type of the agent crate.
+
+/// Errors of `redres-agent`.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Bad configuration file or value.
+    #[error("config: {0}")]
+    Config(String),
+    /// The plan JSON does not have the expected shape.
+    #[error("plan: {0}")]
+    Plan(String),
+    /// CAN / CANopen failure.
+    #[error(transparent)]
+    Can(#[from] redres_canopen::Error),
+    /// The simulated rig failed.
+    #[error(transparent)]
+    Sim(#[from] redres_rig_sim::Error),
+    /// The service could not be reached or answered unexpectedly.
+    #[error("service: {0}")]
+    Service(String),
+    /// File I/O.
+    #[error("i/o: {0}")]
+    Io(#[from] std::io::Error),
+    /// JSON (de)serialisation.
+    #[error("json: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// `Result` with the agent's [`Error`].
+pub type Result<T> = std::result::Result<T, Error>;

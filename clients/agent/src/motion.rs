@@ -1,0 +1,231 @@
+//! From a plan to what the drives execute: input units → motor units (quad counts, rpm) via
+//! the gear ratio N and, for the carriages, the screw lead K; the check of the plan against the
+//! rig's own limits (with a reason); and the PVT records streamed to each drive.
+//!
+//! Revolute θ: motor turns = θ·N / 2π. Carriage ζ: motor turns = ζ·N / K.
+//! counts = offset + turns · counts_per_rev; rpm = d(turns)/dt · 60.
+
+use crate::config::{AgentConfig, AxisConfig, Input};
+use crate::plan::Plan;
+use redres_canopen::epos2::{PvtRecord, VELOCITY_MAX};
+use std::f64::consts::TAU;
+
+/// Motor turns per input unit (per rad or per m).
+pub fn turns_per_unit(a: &AxisConfig) -> f64 {
+    match a.screw_lead {
+        Some(k) if a.input.is_prismatic() => a.gear_ratio / k,
+        _ => a.gear_ratio / TAU,
+    }
+}
+
+/// Input position (rad or m) → motor position (qc, unrounded).
+pub fn to_counts(a: &AxisConfig, q: f64) -> f64 {
+    a.offset_counts as f64 + q * turns_per_unit(a) * a.counts_per_rev
+}
+
+/// Motor position (qc) → input position (rad or m).
+pub fn from_counts(a: &AxisConfig, c: f64) -> f64 {
+    (c - a.offset_counts as f64) / (turns_per_unit(a) * a.counts_per_rev)
+}
+
+/// Input velocity (rad/s or m/s) → motor rpm.
+pub fn to_rpm(a: &AxisConfig, v: f64) -> f64 {
+    v * turns_per_unit(a) * 60.0
+}
+
+/// Why a plan is refused.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refusal {
+    /// Human-readable reason naming input, sample, value and limit.
+    pub reason: String,
+}
+
+/// The per-drive motion derived from a plan.
+#[derive(Clone, Debug)]
+pub struct AxisMotion {
+    /// The input.
+    pub input: Input,
+    /// Node id.
+    pub node: u8,
+    /// Start position (qc) for the pre-positioning profile move.
+    pub start_counts: i32,
+    /// PVT records for samples 1..=N (each the end of a segment of `period_ms`), then a
+    /// final record with time 0.
+    pub records: Vec<PvtRecord>,
+}
+
+/// A plan converted for the rig.
+#[derive(Clone, Debug)]
+pub struct MotionPlan {
+    /// The source plan.
+    pub plan: Plan,
+    /// Segment duration, ms.
+    pub period_ms: u8,
+    /// One entry per configured axis.
+    pub axes: Vec<AxisMotion>,
+}
+
+/// Checks `plan` against the rig limits in `cfg` and converts it. The first violation found
+/// is the reason of the refusal.
+pub fn prepare(cfg: &AgentConfig, plan: &Plan) -> Result<MotionPlan, Refusal> {
+    let refuse = |reason: String| Err(Refusal { reason });
+    if !plan.feasible {
+        return refuse("the plan is marked infeasible".into());
+    }
+    let n = plan.len();
+    let dt = plan.t[1] - plan.t[0];
+    let period_ms = (dt * 1000.0).round();
+    if !(1.0..=255.0).contains(&period_ms) || (dt * 1000.0 - period_ms).abs() > 1e-6 {
+        return refuse(format!(
+            "sample period {dt} s is not a whole number of ms in 1..=255 (PVT time field)"
+        ));
+    }
+    for k in 1..n {
+        let d = plan.t[k] - plan.t[k - 1];
+        if (d - dt).abs() > 1e-9 {
+            return refuse(format!(
+                "non-uniform sampling at sample {k}: Δt = {d} s, expected {dt} s"
+            ));
+        }
+    }
+    let mut axes = Vec::new();
+    for a in &cfg.axes {
+        let inp = a.input.name();
+        let mut records = Vec::with_capacity(n);
+        let mut start_counts = 0;
+        for k in 0..n {
+            let (q, v, acc) = plan.sample(a.input, k);
+            let t = plan.t[k];
+            if q < a.position_min || q > a.position_max {
+                return refuse(format!(
+                    "{inp} = {q} at sample {k} (t = {t} s) is outside the rig's range [{}, {}]",
+                    a.position_min, a.position_max
+                ));
+            }
+            if v.abs() > a.velocity_max {
+                return refuse(format!(
+                    "|{inp} velocity| = {} at sample {k} (t = {t} s) exceeds the rig limit {}",
+                    v.abs(),
+                    a.velocity_max
+                ));
+            }
+            if acc.abs() > a.acceleration_max {
+                return refuse(format!(
+                    "|{inp} acceleration| = {} at sample {k} (t = {t} s) exceeds the rig limit {}",
+                    acc.abs(),
+                    a.acceleration_max
+                ));
+            }
+            let i = plan.current[k][a.input.column()];
+            if i.abs() > a.current_max {
+                return refuse(format!(
+                    "|{inp} predicted current| = {} A at sample {k} (t = {t} s) exceeds the rig limit {} A",
+                    i.abs(),
+                    a.current_max
+                ));
+            }
+            let rpm = to_rpm(a, v);
+            if rpm.abs() > a.motor_rpm_max || rpm.abs() > VELOCITY_MAX as f64 {
+                return refuse(format!(
+                    "{inp} motor speed {} rpm at sample {k} exceeds the rig limit {} rpm",
+                    rpm.abs(),
+                    a.motor_rpm_max
+                ));
+            }
+            let c = to_counts(a, q).round();
+            if c < i32::MIN as f64 || c > i32::MAX as f64 {
+                return refuse(format!(
+                    "{inp} position {c} qc at sample {k} overflows int32"
+                ));
+            }
+            if k == 0 {
+                start_counts = c as i32;
+                continue;
+            }
+            // In range by the checks above.
+            let r = PvtRecord::new(c as i32, rpm.round() as i32, period_ms as u8).map_err(|e| {
+                Refusal {
+                    reason: format!("{inp}: {e}"),
+                }
+            })?;
+            records.push(r);
+        }
+        let last = *records.last().unwrap_or(&PvtRecord {
+            position: start_counts,
+            velocity: 0,
+            time_ms: 0,
+        });
+        records.push(PvtRecord {
+            position: last.position,
+            velocity: 0,
+            time_ms: 0,
+        });
+        axes.push(AxisMotion {
+            input: a.input,
+            node: a.node,
+            start_counts,
+            records,
+        });
+    }
+    Ok(MotionPlan {
+        plan: plan.clone(),
+        period_ms: period_ms as u8,
+        axes,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::example_plan;
+
+    #[test]
+    fn unit_conversions() {
+        let c = AgentConfig::example();
+        let th = c.axis(Input::Theta1);
+        // One output revolution = N motor turns.
+        assert!((to_counts(th, TAU) - 3.5 * 4096.0).abs() < 1e-9);
+        let z = c.axis(Input::Zeta1);
+        // 10 mm = one screw turn = 3.5 motor turns.
+        assert!((to_counts(z, 0.01) - 3.5 * 4096.0).abs() < 1e-9);
+        assert!((from_counts(z, to_counts(z, 0.123)) - 0.123).abs() < 1e-12);
+        // 0.01 m/s = 1 screw turn/s = 3.5 motor turns/s = 210 rpm.
+        assert!((to_rpm(z, 0.01) - 210.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn prepares_records_and_refuses_with_reasons() {
+        let cfg = AgentConfig::example();
+        let plan = Plan::from_json(&example_plan(261, 0.005)).unwrap();
+        let m = prepare(&cfg, &plan).unwrap();
+        assert_eq!(m.period_ms, 5);
+        for a in &m.axes {
+            assert_eq!(a.records.len(), 261);
+            assert_eq!(a.records.last().unwrap().time_ms, 0);
+            assert!(a.records[..260].iter().all(|r| r.time_ms == 5));
+        }
+        let mut cfg2 = cfg.clone();
+        cfg2.axes[4].position_max = 0.0; // ζ2 goes to -0.05: fine; start -0.01 fine
+        cfg2.axes[5].position_max = 0.04; // ζ3 reaches 0.05
+        let r = prepare(&cfg2, &plan).unwrap_err();
+        assert!(
+            r.reason.contains("zeta3") && r.reason.contains("outside"),
+            "{}",
+            r.reason
+        );
+        let mut cfg3 = cfg.clone();
+        cfg3.axes[0].current_max = 1e-3;
+        assert!(prepare(&cfg3, &plan)
+            .unwrap_err()
+            .reason
+            .contains("current"));
+        let mut v = example_plan(261, 0.005);
+        v["feasible"] = serde_json::json!(false);
+        assert!(prepare(&cfg, &Plan::from_json(&v).unwrap()).is_err());
+        let v = example_plan(11, 0.0025);
+        assert!(prepare(&cfg, &Plan::from_json(&v).unwrap())
+            .unwrap_err()
+            .reason
+            .contains("ms"));
+    }
+}

@@ -1,0 +1,109 @@
+//! The execution record the agent uploads (`POST /v1/jobs/{id}/executions`): outcome and
+//! cause, timestamped events, and per drive the measured position and current samples the
+//! review page overlays on the plan's predictions. Times are seconds of bus time relative to
+//! the start of the plan's motion (negative before it); positions in input units (rad / m)
+//! and quad counts; currents in A.
+
+use serde::{Deserialize, Serialize};
+
+/// Outcome of a job on the rig.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The whole plan ran and every drive ended at its final point.
+    Succeeded,
+    /// Motion started (or was being prepared) and was stopped by a fault.
+    Failed,
+    /// Refused before any motion frame (hash mismatch, rig limit, bad plan).
+    Refused,
+}
+
+/// One event.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Event {
+    /// Seconds relative to motion start.
+    pub t: f64,
+    /// Short machine-readable kind (`configured`, `prepositioned`, `started`, `emcy`,
+    /// `heartbeat_lost`, `quick_stop`, `finished`, ...).
+    pub kind: String,
+    /// Node concerned, if any.
+    pub node: Option<u8>,
+    /// Details for people.
+    pub detail: String,
+}
+
+/// Measurements of one drive.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Default)]
+pub struct DriveRecord {
+    /// Node id.
+    pub node: u8,
+    /// Input name (`theta1` ... `zeta3`).
+    pub input: String,
+    /// Sample times, s since motion start (one per SYNC).
+    pub t: Vec<f64>,
+    /// Measured position, rad or m.
+    pub position: Vec<f64>,
+    /// Measured position, qc.
+    pub position_counts: Vec<i32>,
+    /// Measured motor current, A (sampled at the SYNC following the position sample).
+    pub current: Vec<f64>,
+    /// Largest |measured − planned| position during the plan, rad or m.
+    pub max_tracking_error: f64,
+    /// The same in qc.
+    pub max_tracking_error_counts: f64,
+}
+
+/// Quick-stop timing.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct QuickStop {
+    /// When the fault was detected, s (bus time, relative to motion start).
+    pub detected_at: f64,
+    /// When the quick-stop frame went on the bus, s.
+    pub sent_at: f64,
+    /// `sent_at − detected_at`, ms.
+    pub latency_ms: f64,
+    /// Nodes confirmed stopped (quick stop active, switch on disabled or fault).
+    pub confirmed: Vec<u8>,
+}
+
+/// The record.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ExecutionRecord {
+    /// Outcome.
+    pub status: Outcome,
+    /// Why it failed or was refused.
+    pub cause: Option<String>,
+    /// Rig id.
+    pub rig: String,
+    /// Hash of the plan executed (as verified).
+    pub plan_sha256: Option<String>,
+    /// Plan sample period, s.
+    pub sample_period: Option<f64>,
+    /// Events in time order.
+    pub events: Vec<Event>,
+    /// Per-drive measurements.
+    pub drives: Vec<DriveRecord>,
+    /// Quick-stop timing, if one happened.
+    pub quick_stop: Option<QuickStop>,
+}
+
+impl ExecutionRecord {
+    /// A refusal: no motion, no measurements.
+    pub fn refused(rig: &str, plan_sha256: Option<String>, cause: String) -> Self {
+        Self {
+            status: Outcome::Refused,
+            cause: Some(cause.clone()),
+            rig: rig.to_string(),
+            plan_sha256,
+            sample_period: None,
+            events: vec![Event {
+                t: 0.0,
+                kind: "refused".into(),
+                node: None,
+                detail: cause,
+            }],
+            drives: Vec::new(),
+            quick_stop: None,
+        }
+    }
+}

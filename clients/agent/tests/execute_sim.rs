@@ -1,0 +1,389 @@
+//! Executing a plan on the in-process simulated rig (paused tokio clock = virtual bus time):
+//! tracking within tolerance, every injected fault → quick stop of all drives within 10 ms of
+//! bus time and a failed record naming the cause; refusals (tampered hash, over a rig limit)
+//! before any frame; records survive a service outage.
+
+use redres_agent::config::AgentConfig;
+use redres_agent::motion::{prepare, MotionPlan};
+use redres_agent::plan::{example_plan, Plan};
+use redres_agent::service::FakeService;
+use redres_agent::{engine, plan_sha256, sim, Agent, Outcome, Pass, TransportFactory};
+use redres_canopen::bus::LoggedFrame;
+use redres_canopen::cia402::State;
+use redres_rig_sim::{Rig, RigFault, Trigger};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+fn motion(cfg: &AgentConfig) -> MotionPlan {
+    prepare(cfg, &Plan::from_json(&example_plan(261, 0.005)).unwrap()).unwrap()
+}
+
+fn is_quick_stop(l: &LoggedFrame) -> bool {
+    l.frame.id() == 0x37F && l.frame.data() == [0x02, 0x00]
+}
+
+#[tokio::test(start_paused = true)]
+async fn plan_runs_on_the_simulated_rig_within_tolerance() {
+    let cfg = AgentConfig::example();
+    let m = motion(&cfg);
+    let s = sim::start(Rig::six_axes());
+    let rec = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
+    assert_eq!(rec.status, Outcome::Succeeded, "cause: {:?}", rec.cause);
+    assert!(rec.quick_stop.is_none());
+    for d in &rec.drives {
+        let n_motion = d.t.iter().filter(|&&t| (0.0..=1.3).contains(&t)).count();
+        println!(
+            "node {} {}: {} samples, max tracking error {:.3e} ({:.1} qc)",
+            d.node, d.input, n_motion, d.max_tracking_error, d.max_tracking_error_counts
+        );
+        assert!(n_motion >= 255, "one sample per 5 ms SYNC, got {n_motion}");
+        // Stated tolerance at the motor: 3 qc on θ (1.3 mrad), 15 qc on ζ (10.5 µm); 1 qc is
+        // 0.44 mrad on θ and 0.70 µm on ζ with N = 3.5, K = 10 mm, 4096 qc/rev.
+        let (tol_qc, tol) = if d.input.starts_with("zeta") {
+            (15.0, 10.5e-6)
+        } else {
+            (3.0, 1.33e-3)
+        };
+        assert!(
+            d.max_tracking_error_counts <= tol_qc,
+            "{}: {} qc",
+            d.input,
+            d.max_tracking_error_counts
+        );
+        assert!(
+            d.max_tracking_error <= tol,
+            "{}: {}",
+            d.input,
+            d.max_tracking_error
+        );
+        assert_eq!(d.t.len(), d.current.len());
+    }
+    // The simulated axes ended at the plan's final point.
+    let rig = s.rig.lock().unwrap();
+    for a in &m.axes {
+        let (_, actual, _) = rig.node(a.node).unwrap().snapshot();
+        let fin = a.records.last().unwrap().position as f64;
+        assert!(
+            (actual - fin).abs() < 20.0,
+            "node {}: {actual} vs {fin}",
+            a.node
+        );
+    }
+    // All six started with one frame: exactly one group controlword 0x001F on the bus.
+    let starts = s
+        .bus
+        .log()
+        .iter()
+        .filter(|l| l.frame.id() == 0x37F && l.frame.data() == [0x1F, 0x00])
+        .count();
+    assert_eq!(starts, 1);
+}
+
+struct FaultRun {
+    record: redres_agent::ExecutionRecord,
+    log: Vec<LoggedFrame>,
+    states: Vec<(u8, State, f64)>,
+    /// Bus time the fault was injected.
+    injected_at: Duration,
+}
+
+async fn run_fault(fault: RigFault) -> FaultRun {
+    let cfg = AgentConfig::example();
+    let m = motion(&cfg);
+    let mut rig = Rig::six_axes();
+    rig.schedule(Trigger::AfterMotionStart(Duration::from_millis(300)), fault);
+    let s = sim::start(rig);
+    let record = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
+    // Let the drives finish their stop ramps.
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let rig = s.rig.lock().unwrap();
+    let states = rig
+        .nodes()
+        .iter()
+        .map(|n| (n.id(), n.drive.cia.state(), n.drive.motor.velocity()))
+        .collect();
+    let injected_at = s.bus.at(rig.injected.first().expect("fault injected").0);
+    FaultRun {
+        record,
+        log: s.bus.log(),
+        states,
+        injected_at,
+    }
+}
+
+/// Asserts the run failed naming `needle`, every drive ended stopped, and the quick stop went
+/// on the bus within 10 ms of `evidence` (bus time).
+fn assert_stopped(r: &FaultRun, needle: &str, evidence: Duration) {
+    assert_eq!(r.record.status, Outcome::Failed);
+    let cause = r.record.cause.clone().unwrap_or_default();
+    assert!(
+        cause.contains(needle),
+        "cause {cause:?} should name {needle:?}"
+    );
+    let qs = r
+        .log
+        .iter()
+        .find(|l| is_quick_stop(l))
+        .expect("a quick-stop frame on the bus");
+    let latency = qs.at.saturating_sub(evidence);
+    println!(
+        "{needle}: injected at {:?}, evidence at {evidence:?}, quick stop at {:?}: {latency:?} after evidence; cause {cause:?}",
+        r.injected_at, qs.at
+    );
+    assert!(
+        qs.at >= evidence && latency <= Duration::from_millis(10),
+        "latency {latency:?}"
+    );
+    for (node, st, v) in &r.states {
+        assert!(
+            matches!(
+                st,
+                State::QuickStopActive | State::SwitchOnDisabled | State::Fault
+            ),
+            "node {node} ended in {st:?}"
+        );
+        assert!(v.abs() < 0.05, "node {node} still moving at {v} qc/ms");
+    }
+    let qsr = r
+        .record
+        .quick_stop
+        .as_ref()
+        .expect("quick-stop timing in the record");
+    assert!(qsr.latency_ms <= 10.0);
+}
+
+fn first_emcy(log: &[LoggedFrame], node: u16) -> Duration {
+    log.iter()
+        .find(|l| l.frame.id() == 0x80 + node && !l.dropped)
+        .expect("an EMCY frame")
+        .at
+}
+
+#[tokio::test(start_paused = true)]
+async fn drive_fault_quick_stops_all() {
+    let r = run_fault(RigFault::DriveFault {
+        node: 2,
+        code: 0x2310,
+    })
+    .await;
+    let ev = first_emcy(&r.log, 2);
+    assert_stopped(&r, "0x2310", ev);
+}
+
+#[tokio::test(start_paused = true)]
+async fn following_error_quick_stops_all() {
+    let r = run_fault(RigFault::FollowingError {
+        node: 5,
+        load_torque: 2.0,
+    })
+    .await;
+    let ev = first_emcy(&r.log, 5);
+    assert_stopped(&r, "0x8611", ev);
+}
+
+#[tokio::test(start_paused = true)]
+async fn buffer_underflow_quick_stops_all() {
+    let r = run_fault(RigFault::BufferUnderflow { node: 4 }).await;
+    // Detected by the drive's underflow EMCY 0xFF0C at its next segment boundary, or by the
+    // agent's buffer-fill check at the next SYNC, whichever comes first.
+    assert_stopped(&r, "node 4", r.injected_at);
+}
+
+#[tokio::test(start_paused = true)]
+async fn heartbeat_loss_quick_stops_all() {
+    let r = run_fault(RigFault::HeartbeatLoss { node: 3 }).await;
+    // A silent node cannot be detected at once: the absence of its answer to a SYNC is
+    // established at the next SYNC tick (5 ms later); two missed TPDOs make the fault.
+    assert_stopped(
+        &r,
+        "node 3",
+        first_unanswered_sync(&r) + Duration::from_millis(5),
+    );
+}
+
+/// The first SYNC at or after the injection (the first one a silent node cannot answer).
+fn first_unanswered_sync(r: &FaultRun) -> Duration {
+    r.log
+        .iter()
+        .find(|l| l.frame.id() == 0x80 && l.at >= r.injected_at)
+        .unwrap()
+        .at
+}
+
+#[tokio::test(start_paused = true)]
+async fn node_bus_off_quick_stops_all() {
+    let r = run_fault(RigFault::BusOff {
+        node: 6,
+        duration: Duration::from_millis(200),
+    })
+    .await;
+    assert_stopped(
+        &r,
+        "node 6",
+        first_unanswered_sync(&r) + Duration::from_millis(5),
+    );
+}
+
+#[tokio::test(start_paused = true)]
+async fn dropped_frames_quick_stop_all() {
+    let r = run_fault(RigFault::DroppedFrames { node: 1, every: 2 }).await;
+    assert_eq!(r.record.status, Outcome::Failed);
+    let cause = r.record.cause.clone().unwrap();
+    assert!(cause.contains("node 1"), "{cause}");
+    // Detected at a SYNC: the quick stop follows in the same tick.
+    let qs = r.log.iter().find(|l| is_quick_stop(l)).unwrap().at;
+    let sync_before = r
+        .log
+        .iter()
+        .filter(|l| l.frame.id() == 0x80 && l.at <= qs)
+        .last()
+        .unwrap()
+        .at;
+    assert_stopped(
+        &r,
+        "node 1",
+        sync_before.saturating_sub(Duration::from_millis(5)),
+    );
+}
+
+#[tokio::test(start_paused = true)]
+async fn agent_bus_off_is_a_failure_and_the_drives_stop() {
+    let cfg = AgentConfig::example();
+    let m = motion(&cfg);
+    let s = sim::start(Rig::six_axes());
+    let (bus, rig, agent_id) = (s.bus.clone(), s.rig.clone(), s.agent_id);
+    tokio::spawn(async move {
+        loop {
+            if rig.lock().unwrap().motion_start().is_some() {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(1)).await;
+        }
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        bus.set_bus_off(agent_id, Duration::from_millis(30));
+    });
+    let rec = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_eq!(rec.status, Outcome::Failed);
+    assert!(
+        rec.cause.as_deref().unwrap_or("").contains("bus-off"),
+        "{:?}",
+        rec.cause
+    );
+    let qs = rec.quick_stop.unwrap();
+    // Nothing can be sent while bus-off: the quick stop goes out when the controller recovers.
+    println!(
+        "agent bus-off: quick stop {} ms after detection",
+        qs.latency_ms
+    );
+    assert!(qs.latency_ms <= 31.0);
+    for n in s.rig.lock().unwrap().nodes() {
+        let st = n.drive.cia.state();
+        assert!(
+            matches!(
+                st,
+                State::QuickStopActive | State::SwitchOnDisabled | State::Fault
+            ),
+            "{st:?}"
+        );
+    }
+}
+
+fn counting_factory(s: &sim::SimRig, calls: Arc<AtomicUsize>) -> TransportFactory {
+    let port = s.agent_port.clone();
+    Box::new(move || {
+        calls.fetch_add(1, Ordering::SeqCst);
+        let p = port.clone();
+        Box::pin(async move { Ok::<_, redres_agent::Error>(p) })
+    })
+}
+
+#[tokio::test(start_paused = true)]
+async fn tampered_and_over_limit_plans_are_refused_before_any_frame() {
+    let s = sim::start(Rig::six_axes());
+    let calls = Arc::new(AtomicUsize::new(0));
+    let plan = example_plan(261, 0.005);
+    let sha = plan_sha256(&plan);
+    let svc = FakeService::default();
+    // Tampered: approved hash of the original, served plan changed by 1 µm.
+    let mut tampered = plan.clone();
+    tampered["zeta"][100][0] = serde_json::json!(tampered["zeta"][100][0].as_f64().unwrap() + 1e-6);
+    svc.add_job("job-tampered", tampered, &sha);
+    // Over a rig limit: honest hash, but ζ3 reaches 0.05 m and this rig allows 0.04 m.
+    svc.add_job("job-over-limit", plan.clone(), &sha);
+    let mut cfg = AgentConfig::example();
+    cfg.axes[5].position_max = 0.04;
+    let mut agent = Agent::new(cfg, svc, counting_factory(&s, calls.clone())).unwrap();
+    let Pass::Handled { record, .. } = agent.run_once().await.unwrap() else {
+        panic!("no job")
+    };
+    assert_eq!(record.status, Outcome::Refused);
+    assert!(
+        record.cause.as_ref().unwrap().contains("hash mismatch"),
+        "{:?}",
+        record.cause
+    );
+    let Pass::Handled { record, .. } = agent.run_once().await.unwrap() else {
+        panic!("no job")
+    };
+    assert_eq!(record.status, Outcome::Refused);
+    let cause = record.cause.unwrap();
+    assert!(
+        cause.contains("over a rig limit") && cause.contains("zeta3"),
+        "{cause}"
+    );
+    // No transport was opened, and the agent put no frame on the bus.
+    assert_eq!(calls.load(Ordering::SeqCst), 0);
+    tokio::time::sleep(Duration::from_millis(50)).await;
+    assert!(
+        s.bus.log().iter().all(|l| l.from != s.agent_id),
+        "agent sent frames"
+    );
+    // Both refusals were reported to the service.
+    let up = agent.service.uploaded();
+    assert_eq!(up.len(), 2);
+    assert_eq!(up[0].0, "job-tampered");
+}
+
+#[tokio::test(start_paused = true)]
+async fn service_outage_does_not_stop_the_plan_and_the_record_is_uploaded_later() {
+    let s = sim::start(Rig::six_axes());
+    let calls = Arc::new(AtomicUsize::new(0));
+    let plan = example_plan(261, 0.005);
+    let svc = FakeService::default();
+    svc.add_job("job-1", plan.clone(), &plan_sha256(&plan));
+    // The service becomes unreachable right after handing out the plan.
+    svc.down_after_fetch.store(true, Ordering::SeqCst);
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = AgentConfig::example();
+    cfg.spool_dir = Some(dir.path().to_string_lossy().into_owned());
+    let mut agent = Agent::new(cfg.clone(), svc, counting_factory(&s, calls.clone())).unwrap();
+    let Pass::Handled { record, .. } = agent.run_once().await.unwrap() else {
+        panic!("no job")
+    };
+    assert_eq!(record.status, Outcome::Succeeded, "{:?}", record.cause);
+    assert_eq!(agent.pending(), 1);
+    assert!(agent.service.uploaded().is_empty());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "record spooled to disk"
+    );
+    // The agent restarts (new process) while the service is still down: the spool is reloaded.
+    let svc = FakeService::default();
+    svc.down.store(true, Ordering::SeqCst);
+    let mut agent = Agent::new(cfg, svc, counting_factory(&s, calls.clone())).unwrap();
+    assert_eq!(agent.pending(), 1);
+    assert_eq!(agent.run_once().await.unwrap(), Pass::Idle);
+    assert_eq!(agent.pending(), 1);
+    // Service back: the next pass uploads it and clears the spool.
+    agent.service.down.store(false, Ordering::SeqCst);
+    assert_eq!(agent.run_once().await.unwrap(), Pass::Idle);
+    assert_eq!(agent.pending(), 0);
+    let up = agent.service.uploaded();
+    assert_eq!(up.len(), 1);
+    assert_eq!(up[0].0, "job-1");
+    assert_eq!(up[0].1.status, Outcome::Succeeded);
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}

@@ -1,0 +1,269 @@
+//! The simulated rig: six [`Epos2Node`]s on one CAN bus, a 1 ms drive cycle, scheduled fault
+//! injection, and the async loop that connects the rig to any [`Transport`]. Time is the tokio
+//! clock: virtual (deterministic, steppable) under a paused runtime in tests, real time in the
+//! binary.
+
+use crate::error::Error;
+use crate::motor::MotorParams;
+use crate::node::Epos2Node;
+use redres_canopen::bus::Bus;
+use redres_canopen::cannelloni::CannelloniTransport;
+use redres_canopen::{CanFrame, Transport};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+use tokio::time::{Instant, MissedTickBehavior};
+
+/// A fault to inject into one node.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RigFault {
+    /// The drive raises emergency `code` and goes to Fault (e.g. 0x2310 overcurrent).
+    DriveFault { node: u8, code: u16 },
+    /// The node stops transmitting (heartbeats, PDOs, SDO answers) but still receives.
+    HeartbeatLoss { node: u8 },
+    /// The node's IPM FIFO is flushed and further PVT records are discarded → underflow.
+    BufferUnderflow { node: u8 },
+    /// A brake-like load torque (N·m) the axis cannot overcome → following error.
+    FollowingError { node: u8, load_torque: f64 },
+    /// The node's CAN controller goes bus-off (no TX, no RX) for `duration`.
+    BusOff { node: u8, duration: Duration },
+    /// Every `every`-th frame to and from the node is lost.
+    DroppedFrames { node: u8, every: u32 },
+}
+
+impl RigFault {
+    /// The node the fault applies to.
+    pub fn node(&self) -> u8 {
+        match *self {
+            RigFault::DriveFault { node, .. }
+            | RigFault::HeartbeatLoss { node }
+            | RigFault::BufferUnderflow { node }
+            | RigFault::FollowingError { node, .. }
+            | RigFault::BusOff { node, .. }
+            | RigFault::DroppedFrames { node, .. } => node,
+        }
+    }
+
+    /// Parses `kind:node`, e.g. `following-error:4`, `drive-fault:2`, `heartbeat-loss:1`,
+    /// `underflow:3`, `bus-off:5`, `dropped-frames:6`.
+    pub fn parse(s: &str) -> Result<Self, Error> {
+        let bad = |m: &str| Error::BadFault(s.to_string(), m.to_string());
+        let (kind, node) = s.split_once(':').ok_or_else(|| bad("expected kind:node"))?;
+        let node: u8 = node.parse().map_err(|_| bad("node must be 1..=127"))?;
+        Ok(match kind {
+            "drive-fault" => RigFault::DriveFault { node, code: 0x2310 },
+            "heartbeat-loss" => RigFault::HeartbeatLoss { node },
+            "underflow" => RigFault::BufferUnderflow { node },
+            "following-error" => RigFault::FollowingError {
+                node,
+                load_torque: 2.0,
+            },
+            "bus-off" => RigFault::BusOff {
+                node,
+                duration: Duration::from_millis(200),
+            },
+            "dropped-frames" => RigFault::DroppedFrames { node, every: 2 },
+            _ => return Err(bad("unknown kind")),
+        })
+    }
+}
+
+/// When a scheduled fault fires.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Trigger {
+    /// This long after the rig was created.
+    AfterStart(Duration),
+    /// This long after the first node entered interpolation (the plan started).
+    AfterMotionStart(Duration),
+}
+
+/// The rig: nodes plus the fault schedule.
+#[derive(Debug)]
+pub struct Rig {
+    nodes: Vec<Epos2Node>,
+    schedule: Vec<(Trigger, RigFault)>,
+    start: Instant,
+    motion_start: Option<Instant>,
+    /// Faults injected so far, with the bus time they fired.
+    pub injected: Vec<(Instant, RigFault)>,
+}
+
+/// Shared handle to a rig (tests inspect and inject through it while it runs).
+pub type RigHandle = Arc<Mutex<Rig>>;
+
+impl Rig {
+    /// Nodes 1..=6 with default motor parameters, all axes at 0 qc.
+    pub fn six_axes() -> Self {
+        Self::new(
+            (1..=6)
+                .map(|id| (id, MotorParams::default(), 0.0))
+                .collect(),
+        )
+    }
+
+    /// A rig of `(node id, motor params, initial position qc)`.
+    pub fn new(nodes: Vec<(u8, MotorParams, f64)>) -> Self {
+        Self {
+            nodes: nodes
+                .into_iter()
+                .map(|(id, p, pos)| Epos2Node::new(id, p, pos))
+                .collect(),
+            schedule: Vec::new(),
+            start: Instant::now(),
+            motion_start: None,
+            injected: Vec::new(),
+        }
+    }
+
+    /// Wraps the rig in a shared handle.
+    pub fn into_handle(self) -> RigHandle {
+        Arc::new(Mutex::new(self))
+    }
+
+    /// The node with id `id`.
+    pub fn node(&self, id: u8) -> Option<&Epos2Node> {
+        self.nodes.iter().find(|n| n.id() == id)
+    }
+
+    /// Mutable access to node `id`.
+    pub fn node_mut(&mut self, id: u8) -> Option<&mut Epos2Node> {
+        self.nodes.iter_mut().find(|n| n.id() == id)
+    }
+
+    /// All nodes.
+    pub fn nodes(&self) -> &[Epos2Node] {
+        &self.nodes
+    }
+
+    /// When the first node entered interpolation.
+    pub fn motion_start(&self) -> Option<Instant> {
+        self.motion_start
+    }
+
+    /// Schedules `fault` to fire at `trigger`.
+    pub fn schedule(&mut self, trigger: Trigger, fault: RigFault) {
+        self.schedule.push((trigger, fault));
+    }
+
+    /// Injects `fault` now.
+    pub fn inject(&mut self, fault: RigFault, now: Instant) {
+        self.injected.push((now, fault.clone()));
+        let Some(n) = self.node_mut(fault.node()) else {
+            return;
+        };
+        match fault {
+            RigFault::DriveFault { code, .. } => n.inject_drive_fault(code),
+            RigFault::HeartbeatLoss { .. } => n.faults.silent = true,
+            RigFault::BufferUnderflow { .. } => {
+                n.faults.starve_ipm = true;
+                n.drive.buffer.clear();
+            }
+            RigFault::FollowingError { load_torque, .. } => n.drive.motor.load_torque = load_torque,
+            RigFault::BusOff { duration, .. } => n.faults.bus_off_until = Some(now + duration),
+            RigFault::DroppedFrames { every, .. } => n.faults.drop_every = every,
+        }
+    }
+
+    /// Delivers a received frame to every node; returns their responses.
+    pub fn on_frame(&mut self, f: &CanFrame, now: Instant) -> Vec<CanFrame> {
+        let mut out = Vec::new();
+        for n in self.nodes.iter_mut() {
+            n.on_frame(f, now, &mut out);
+        }
+        out
+    }
+
+    /// One 1 ms drive cycle of every node (and due faults); returns the frames produced.
+    pub fn tick(&mut self, now: Instant) -> Vec<CanFrame> {
+        if self.motion_start.is_none() && self.nodes.iter().any(|n| n.drive.ip_active()) {
+            self.motion_start = Some(now);
+        }
+        let due: Vec<RigFault> = {
+            let (start, ms) = (self.start, self.motion_start);
+            let mut due = Vec::new();
+            self.schedule.retain(|(t, f)| {
+                let fire = match *t {
+                    Trigger::AfterStart(d) => now >= start + d,
+                    Trigger::AfterMotionStart(d) => ms.is_some_and(|m| now >= m + d),
+                };
+                if fire {
+                    due.push(f.clone());
+                }
+                !fire
+            });
+            due
+        };
+        for f in due {
+            self.inject(f, now);
+        }
+        let mut out = Vec::new();
+        for n in self.nodes.iter_mut() {
+            n.tick(now, &mut out);
+        }
+        out
+    }
+}
+
+fn lock(r: &RigHandle) -> std::sync::MutexGuard<'_, Rig> {
+    r.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Runs the rig on `transport` until the transport closes: received frames are handled at
+/// once, and every 1 ms of (tokio) time each node runs one drive cycle. Frames the rig cannot
+/// send because its own port is bus-off are lost, as on a real bus.
+pub async fn run(rig: RigHandle, transport: Arc<dyn Transport>) -> Result<(), Error> {
+    let mut iv = tokio::time::interval(Duration::from_millis(1));
+    iv.set_missed_tick_behavior(MissedTickBehavior::Burst);
+    loop {
+        // Drive cycle first: a SYNC arriving at the same instant as a cycle samples that
+        // cycle's position (and a start frame takes effect from the next cycle).
+        let out = tokio::select! {
+            biased;
+            _ = iv.tick() => lock(&rig).tick(Instant::now()),
+            r = transport.recv() => {
+                let f = r?;
+                lock(&rig).on_frame(&f, Instant::now())
+            }
+        };
+        for f in out {
+            match transport.send(f).await {
+                Ok(()) | Err(redres_canopen::Error::BusOff) => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
+    }
+}
+
+/// Serves the rig over cannelloni TCP: the rig sits on an internal bus and every accepted
+/// client is bridged onto it (several clients see each other's frames, as on one CAN bus).
+pub async fn serve_tcp(listener: tokio::net::TcpListener, rig: RigHandle) -> Result<(), Error> {
+    let bus = Bus::new();
+    bus.set_logging(false);
+    let port: Arc<dyn Transport> = Arc::new(bus.attach("rig"));
+    let sim = tokio::spawn(run(rig, port));
+    loop {
+        if sim.is_finished() {
+            return Ok(());
+        }
+        let t = match CannelloniTransport::accept(&listener).await {
+            Ok(t) => t,
+            Err(e) => {
+                tracing::warn!("cannelloni client rejected: {e}");
+                continue;
+            }
+        };
+        tracing::info!("cannelloni client {} connected", t.peer());
+        let p = bus.attach("tcp client");
+        tokio::spawn(async move {
+            loop {
+                let r = tokio::select! {
+                    r = t.recv() => match r { Ok(f) => p.send(f).await, Err(e) => Err(e) },
+                    r = p.recv() => match r { Ok(f) => t.send(f).await, Err(e) => Err(e) },
+                };
+                if let Err(e) = r {
+                    tracing::info!("cannelloni client {} gone: {e}", t.peer());
+                    return;
+                }
+            }
+        });
+    }
+}
