@@ -41,7 +41,7 @@ pub enum Pass {
     /// A job was handled; its record (uploaded or queued).
     Handled {
         job: String,
-        record: ExecutionRecord,
+        record: Box<ExecutionRecord>,
     },
 }
 
@@ -137,9 +137,15 @@ impl<S: ServiceClient> Agent<S> {
         &self,
         plan_json: &serde_json::Value,
         approved_sha: &str,
-    ) -> std::result::Result<motion::MotionPlan, ExecutionRecord> {
+    ) -> std::result::Result<motion::MotionPlan, Box<ExecutionRecord>> {
         let actual = hash::plan_sha256(plan_json);
-        let refuse = |c: String| ExecutionRecord::refused(&self.cfg.rig, Some(actual.clone()), c);
+        let refuse = |c: String| {
+            Box::new(ExecutionRecord::refused(
+                &self.cfg.rig,
+                Some(actual.clone()),
+                c,
+            ))
+        };
         if !hash::verify(plan_json, approved_sha) {
             return Err(refuse(format!(
                 "plan hash mismatch: approved {approved_sha}, received plan hashes to {actual}"
@@ -169,7 +175,7 @@ impl<S: ServiceClient> Agent<S> {
                 format!("could not fetch the plan: {e}"),
             ),
             Ok(plan_json) => match self.check(&plan_json, &lease.plan_sha256) {
-                Err(refusal) => refusal,
+                Err(refusal) => *refusal,
                 Ok(m) => match (self.transport)().await {
                     Err(e) => ExecutionRecord::refused(
                         &self.cfg.rig,
@@ -185,6 +191,9 @@ impl<S: ServiceClient> Agent<S> {
         tracing::info!(job, status = ?record.status, cause = ?record.cause, "job handled");
         self.enqueue(&job, record.clone())?;
         self.flush().await;
-        Ok(Pass::Handled { job, record })
+        Ok(Pass::Handled {
+            job,
+            record: Box::new(record),
+        })
     }
 }

@@ -50,8 +50,16 @@ struct Live {
     current_ma: i16,
     ipm_status: u16,
     buffer: u16,
-    /// A TPDO2 (buffer fill) arrived since motion start.
+    /// A TPDO2 (buffer fill) answering a SYNC sent after motion start arrived.
     buffer_fresh: bool,
+    /// Consecutive SYNC checks that found the buffer below what was sent.
+    buffer_deficit: u32,
+    /// Send times of the SYNCs this drive has not answered yet (each SYNC yields one TPDO1 +
+    /// TPDO2, in order), so samples are labelled with the SYNC that latched them even when
+    /// the transport delays the answer.
+    pending_syncs: std::collections::VecDeque<Instant>,
+    /// SYNC time of the last TPDO2.
+    sample_sync: Option<Instant>,
     tpdo_seen: bool,
     missed: u32,
     fresh: bool,
@@ -216,9 +224,7 @@ impl<'a> Exec<'a> {
         let (base, node) = (id & 0x780, (id & 0x7F) as u8);
         let motion_start = self.motion_start;
         let sync_t = self.last_sync;
-        let Some(l) = self.live.get_mut(&node) else {
-            return None;
-        };
+        let l = self.live.get_mut(&node)?;
         match base {
             0x180 if f.data().len() >= 6 => {
                 let d = f.data();
@@ -230,10 +236,14 @@ impl<'a> Exec<'a> {
             }
             0x280 if f.data().len() >= 6 => {
                 let d = f.data();
+                let sync_t = l.pending_syncs.pop_front().unwrap_or(sync_t);
+                l.sample_sync = Some(sync_t);
                 l.current_ma = i16::from_le_bytes([d[0], d[1]]);
                 l.ipm_status = u16::from_le_bytes([d[2], d[3]]);
                 l.buffer = u16::from_le_bytes([d[4], d[5]]);
-                l.buffer_fresh = true;
+                if motion_start.is_some_and(|m| sync_t >= m) {
+                    l.buffer_fresh = true;
+                }
                 if let (Some(ms), Some(pos)) = (motion_start, l.position) {
                     let a = &self.cfg.axes[l.axis];
                     let t = if sync_t >= ms {
@@ -318,6 +328,10 @@ impl<'a> Exec<'a> {
                 l.missed += 1;
             }
             l.tpdo_seen = false;
+            l.pending_syncs.push_back(now);
+            while l.pending_syncs.len() > 32 {
+                l.pending_syncs.pop_front();
+            }
             if l.missed >= max && phase != Phase::Stopping {
                 return Some(format!(
                     "node {node}: {} consecutive TPDOs missing (frames lost)",
@@ -331,6 +345,11 @@ impl<'a> Exec<'a> {
                     if l.buffer_fresh && l.sent < total && seg + 2 < l.sent {
                         let expected = l.sent - seg;
                         if (l.buffer as usize) + 3 < expected.saturating_sub(1) {
+                            l.buffer_deficit += 1;
+                        } else {
+                            l.buffer_deficit = 0;
+                        }
+                        if l.buffer_deficit >= 3 {
                             return Some(format!(
                                 "node {node}: IPM buffer holds {} records, {} expected (PVT frames lost)",
                                 l.buffer, expected

@@ -231,19 +231,11 @@ async fn dropped_frames_quick_stop_all() {
     assert_eq!(r.record.status, Outcome::Failed);
     let cause = r.record.cause.clone().unwrap();
     assert!(cause.contains("node 1"), "{cause}");
-    // Detected at a SYNC: the quick stop follows in the same tick.
-    let qs = r.log.iter().find(|l| is_quick_stop(l)).unwrap().at;
-    let sync_before = r
-        .log
-        .iter()
-        .filter(|l| l.frame.id() == 0x80 && l.at <= qs)
-        .last()
-        .unwrap()
-        .at;
+    // Lost TPDOs are established at the SYNC after the first unanswered one.
     assert_stopped(
         &r,
         "node 1",
-        sync_before.saturating_sub(Duration::from_millis(5)),
+        first_unanswered_sync(&r) + Duration::from_millis(5),
     );
 }
 

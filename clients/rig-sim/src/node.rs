@@ -724,7 +724,9 @@ impl Epos2Node {
             return false;
         }
         self.faults.drop_counter += 1;
-        self.faults.drop_counter % self.faults.drop_every == 0
+        self.faults
+            .drop_counter
+            .is_multiple_of(self.faults.drop_every)
     }
 
     fn emit(&mut self, f: CanFrame, now: Instant, out: &mut Vec<CanFrame>) {
