@@ -1,1 +1,209 @@
-//! (being written)
+//! Position, velocity and acceleration kinematics of a 3PRRR (MODEL.md §2–3).
+//!
+//! Everything here is per sample, on fixed-size nalgebra types: no heap allocation. Position IK is
+//! the closed-form acos solution per chain (the paper's Weierstrass form without its division by
+//! e3 − e2); rates of one chain come from one 2×2 system W·[θ̇, β̇]ᵀ = ρ̇ for velocity and
+//! acceleration alike, so no J̇ is ever formed.
+
+use nalgebra::{Matrix3, SMatrix, Vector2};
+
+use crate::robot::{Chain, Robot};
+
+/// 3×6 matrix (A⁻¹B, the Jacobian J).
+pub type Mat36 = SMatrix<f64, 3, 6>;
+
+/// u(φ) = [cos φ, sin φ].
+#[inline]
+pub fn u(phi: f64) -> Vector2<f64> {
+    Vector2::new(phi.cos(), phi.sin())
+}
+
+/// u′(φ) = [−sin φ, cos φ].
+#[inline]
+pub fn up(phi: f64) -> Vector2<f64> {
+    Vector2::new(-phi.sin(), phi.cos())
+}
+
+/// Rotation by α applied to p.
+#[inline]
+pub fn rot(alpha: f64, p: &Vector2<f64>) -> Vector2<f64> {
+    let (s, c) = alpha.sin_cos();
+    Vector2::new(c * p.x - s * p.y, s * p.x + c * p.y)
+}
+
+/// a × b = a₁b₂ − a₂b₁.
+#[inline]
+pub fn cross(a: &Vector2<f64>, b: &Vector2<f64>) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Position state of one chain at one sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ChainPose {
+    /// Carriage joint Aᵢ (m).
+    pub a: Vector2<f64>,
+    /// Passive joint Bᵢ (m).
+    pub b: Vector2<f64>,
+    /// Platform joint Cᵢ (m).
+    pub c: Vector2<f64>,
+    /// R(α)·pᵢ (m): Cᵢ relative to the platform centroid.
+    pub rp: Vector2<f64>,
+    /// dᵢ = |Cᵢ − Aᵢ| (m).
+    pub d: f64,
+    /// θᵢ (rad).
+    pub theta: f64,
+    /// βᵢ (rad).
+    pub beta: f64,
+    /// sin(βᵢ − θᵢ): zero at a serial (type I) singularity.
+    pub sin_bt: f64,
+}
+
+/// A chain that cannot close: dᵢ outside [|l2 − l3|, l2 + l3].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Unreachable {
+    /// Chain index, 0-based.
+    pub chain: usize,
+    /// dᵢ (m).
+    pub d: f64,
+    /// The bound crossed (m).
+    pub limit: f64,
+}
+
+/// Position kinematics of the whole machine at one sample, with A and B.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Kinematics {
+    /// Per chain.
+    pub chains: [ChainPose; 3],
+    /// A (3×3), rows aᵢ = [l3 cos βᵢ, l3 sin βᵢ, l3 u(βᵢ)·(R(α+π/2)pᵢ)].
+    pub a: Matrix3<f64>,
+    /// b_ii = l2·l3·sin(βᵢ − θᵢ).
+    pub b_theta: [f64; 3],
+    /// b_i,i+3 = l3·cos(βᵢ − γᵢ).
+    pub b_zeta: [f64; 3],
+    /// det A.
+    pub det_a: f64,
+}
+
+/// Position IK of one chain for pose X and carriage ζ.
+#[inline]
+pub fn chain_pose(ch: &Chain, pose: &[f64; 3], zeta: f64, index: usize) -> Result<ChainPose, Unreachable> {
+    let a = ch.guide_center + ch.guide_dir * zeta;
+    let rp = rot(pose[2], &ch.anchor);
+    let c = Vector2::new(pose[0], pose[1]) + rp;
+    let rho = c - a;
+    let d = rho.norm();
+    let lo = (ch.l2 - ch.l3).abs();
+    let hi = ch.l2 + ch.l3;
+    if !(d >= lo) {
+        return Err(Unreachable { chain: index, d, limit: lo });
+    }
+    if !(d <= hi) {
+        return Err(Unreachable { chain: index, d, limit: hi });
+    }
+    if d == 0.0 {
+        // l2 = l3 and Cᵢ on Aᵢ: θ is undefined.
+        return Err(Unreachable { chain: index, d, limit: lo });
+    }
+    let cos_arg = ((d * d + ch.l2 * ch.l2 - ch.l3 * ch.l3) / (2.0 * ch.l2 * d)).clamp(-1.0, 1.0);
+    let theta = rho.y.atan2(rho.x) + ch.elbow * cos_arg.acos();
+    let b = a + u(theta) * ch.l2;
+    let cb = c - b;
+    let beta = cb.y.atan2(cb.x);
+    Ok(ChainPose {
+        a,
+        b,
+        c,
+        rp,
+        d,
+        theta,
+        beta,
+        sin_bt: (beta - theta).sin(),
+    })
+}
+
+/// Position kinematics, A, B and det A at one sample.
+pub fn position(robot: &Robot, pose: &[f64; 3], zeta: &[f64; 3]) -> Result<Kinematics, Unreachable> {
+    let mut k = Kinematics::default();
+    for i in 0..3 {
+        let ch = &robot.chains[i];
+        let cp = chain_pose(ch, pose, zeta[i], i)?;
+        let perp = Vector2::new(-cp.rp.y, cp.rp.x); // R(α + π/2)·pᵢ
+        let ub = u(cp.beta);
+        k.a[(i, 0)] = ch.l3 * ub.x;
+        k.a[(i, 1)] = ch.l3 * ub.y;
+        k.a[(i, 2)] = ch.l3 * ub.dot(&perp);
+        k.b_theta[i] = ch.l2 * ch.l3 * cp.sin_bt;
+        k.b_zeta[i] = ch.l3 * (cp.beta - ch.guide_angle).cos();
+        k.chains[i] = cp;
+    }
+    k.det_a = k.a.determinant();
+    Ok(k)
+}
+
+/// J = A⁻¹B (3×6; columns θ₁..θ₃, ζ₁..ζ₃), or None when A is not invertible.
+pub fn jacobian(k: &Kinematics) -> Option<Mat36> {
+    let inv = k.a.try_inverse()?;
+    let mut j = Mat36::zeros();
+    for r in 0..3 {
+        for i in 0..3 {
+            j[(r, i)] = inv[(r, i)] * k.b_theta[i];
+            j[(r, i + 3)] = inv[(r, i)] * k.b_zeta[i];
+        }
+    }
+    Some(j)
+}
+
+/// Joint rates of all chains at one sample.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Rates {
+    /// θ̇ (rad/s).
+    pub theta_dot: [f64; 3],
+    /// β̇ (rad/s).
+    pub beta_dot: [f64; 3],
+    /// θ̈ (rad/s²).
+    pub theta_ddot: [f64; 3],
+    /// β̈ (rad/s²).
+    pub beta_ddot: [f64; 3],
+}
+
+#[inline]
+fn solve_w(l2ut: &Vector2<f64>, l3ub: &Vector2<f64>, rhs: &Vector2<f64>) -> (f64, f64) {
+    // W = [l2·u′(θ), l3·u′(β)]; Cramer's rule.
+    let det = cross(l2ut, l3ub);
+    (cross(rhs, l3ub) / det, cross(l2ut, rhs) / det)
+}
+
+/// θ̇, β̇, θ̈, β̈ from the task's (Ẋ, Ẍ) and the carriages' (ζ̇, ζ̈) by the 2×2 solves of MODEL.md §3.
+pub fn rates(
+    robot: &Robot,
+    k: &Kinematics,
+    pose: &[f64; 3],
+    pose_dot: &[f64; 3],
+    pose_ddot: &[f64; 3],
+    zeta_dot: &[f64; 3],
+    zeta_ddot: &[f64; 3],
+) -> Rates {
+    let _ = pose;
+    let mut r = Rates::default();
+    let ad = pose_dot[2];
+    let add = pose_ddot[2];
+    for i in 0..3 {
+        let ch = &robot.chains[i];
+        let cp = &k.chains[i];
+        let perp = Vector2::new(-cp.rp.y, cp.rp.x);
+        let c_dot = Vector2::new(pose_dot[0], pose_dot[1]) + perp * ad;
+        let c_ddot = Vector2::new(pose_ddot[0], pose_ddot[1]) + perp * add - cp.rp * (ad * ad);
+        let a_dot = ch.guide_dir * zeta_dot[i];
+        let a_ddot = ch.guide_dir * zeta_ddot[i];
+        let w1 = up(cp.theta) * ch.l2;
+        let w2 = up(cp.beta) * ch.l3;
+        let (td, bd) = solve_w(&w1, &w2, &(c_dot - a_dot));
+        let rhs = c_ddot - a_ddot + u(cp.theta) * (ch.l2 * td * td) + u(cp.beta) * (ch.l3 * bd * bd);
+        let (tdd, bdd) = solve_w(&w1, &w2, &rhs);
+        r.theta_dot[i] = td;
+        r.beta_dot[i] = bd;
+        r.theta_ddot[i] = tdd;
+        r.beta_ddot[i] = bdd;
+    }
+    r
+}

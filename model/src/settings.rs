@@ -101,7 +101,7 @@ impl Default for LocalOptions {
         LocalOptions {
             max_step: 2e-4,
             max_substeps_per_sample: 5000,
-            gradient_step: 1e-6,
+            gradient_step: 1e-5,
             zeta0: None,
             initial_ascent_steps: 20000,
         }

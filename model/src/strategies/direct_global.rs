@@ -1,0 +1,133 @@
+//! Direct global strategy (MODEL.md §6): ζᵢ(t) = ζᵢᴵ + (ζᵢᶠ − ζᵢᴵ)·s(t/T) with the quintic s,
+//! and the six end values chosen to maximise the task cost φ inside the carriage travel.
+//!
+//! φ is non-smooth (a max, condition numbers) and −∞ wherever the motion meets a singularity, so
+//! the search is derivative-free: differential evolution over the box on a coarse sub-grid of the
+//! task (every `coarse_stride`-th sample), then Nelder–Mead refinement on every sample. The
+//! reported cost is always that of the full-resolution evaluation of the returned point.
+
+use std::time::Instant;
+
+use crate::carriage::Carriage;
+use crate::control::SolveControl;
+use crate::error::{ModelError, Result};
+use crate::eval::Evaluator;
+use crate::plan::{Plan, SolverReport, SolverStatus};
+use crate::robot::Robot;
+use crate::settings::Settings;
+use crate::task::{quintic, Task};
+
+use super::optim::{differential_evolution, nelder_mead};
+
+/// Plan by the direct global strategy.
+pub fn direct_global(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
+    let start = Instant::now();
+    let o = &settings.direct_global;
+    let ev = Evaluator::new(robot, task.len(), true);
+    let n = task.len();
+    let total = task.duration();
+    let blend: Vec<(f64, f64, f64)> = (0..n)
+        .map(|k| {
+            let (s, sd, sdd) = quintic(task.time(k) / total);
+            (s, sd / total, sdd / (total * total))
+        })
+        .collect();
+    let mut lo = [0.0; 6];
+    let mut hi = [0.0; 6];
+    for i in 0..3 {
+        let c = &robot.chains[i];
+        let m = 1e-6 * (c.zeta_max - c.zeta_min);
+        lo[i] = c.zeta_min + m;
+        hi[i] = c.zeta_max - m;
+        lo[i + 3] = lo[i];
+        hi[i + 3] = hi[i];
+    }
+    let cost = |x: &[f64; 6], stride: usize| -> f64 {
+        ev.cost(task, settings, stride, |k| {
+            let (s, sd, sdd) = blend[k];
+            let mut z = [0.0; 3];
+            let mut zd = [0.0; 3];
+            let mut zdd = [0.0; 3];
+            for i in 0..3 {
+                let d = x[i + 3] - x[i];
+                z[i] = x[i] + d * s;
+                zd[i] = d * sd;
+                zdd[i] = d * sdd;
+            }
+            (z, zd, zdd)
+        })
+    };
+    let lock = [robot.chains[0].zeta_lock, robot.chains[1].zeta_lock, robot.chains[2].zeta_lock];
+    let mut mid = [0.0; 6];
+    for i in 0..6 {
+        mid[i] = 0.5 * (lo[i] + hi[i]);
+    }
+    let seeds = [[lock[0], lock[1], lock[2], lock[0], lock[1], lock[2]], mid];
+    let global_budget = (o.max_evaluations as f64 * 0.6) as u64;
+    let stride = o.coarse_stride.min(n.saturating_sub(1).max(1));
+    let g = differential_evolution(
+        |x| cost(x, stride),
+        &lo,
+        &hi,
+        &seeds,
+        o.population,
+        o.generations,
+        global_budget.max(o.population as u64 * 2),
+        o.seed,
+        ctl,
+        |p| ctl.set_progress(0.6 * p),
+    )
+    .map_err(ModelError::Stopped)?;
+    let mut evaluations = g.evaluations;
+    let mut iterations = g.iterations;
+    let f_full = cost(&g.x, 1);
+    evaluations += 1;
+    ctl.set_progress(0.6);
+    let remaining = o.max_evaluations.saturating_sub(evaluations).max(7);
+    let mut step = [0.0; 6];
+    for i in 0..6 {
+        step[i] = 0.05 * (hi[i] - lo[i]);
+    }
+    let l = nelder_mead(
+        |x| cost(x, 1),
+        &g.x,
+        Some(f_full),
+        &step,
+        &lo,
+        &hi,
+        o.tolerance,
+        1e-7,
+        remaining,
+        ctl,
+    )
+    .map_err(ModelError::Stopped)?;
+    evaluations += l.evaluations;
+    iterations += l.iterations;
+    let (x, fx) = if l.f >= f_full { (l.x, l.f) } else { (g.x, f_full) };
+    let status = if !fx.is_finite() {
+        SolverStatus::NoFeasiblePoint
+    } else if l.converged {
+        SolverStatus::Converged
+    } else {
+        SolverStatus::MaxEvaluations
+    };
+    ctl.set_progress(0.97);
+    let carriage = Carriage::quintic(task, [x[0], x[1], x[2]], [x[3], x[4], x[5]]);
+    let mut ev = Evaluator::new(robot, n, true);
+    let mut plan = ev.plan(task, &carriage, settings, "direct_global");
+    plan.solver = SolverReport {
+        status,
+        iterations,
+        evaluations,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        substeps: None,
+        x: Some(x.to_vec()),
+        stage1: None,
+        stage2: None,
+        message: Some(format!(
+            "differential evolution: {} generations, {} coarse evaluations (every {stride}th sample); Nelder–Mead: {} iterations, {} evaluations",
+            g.iterations, g.evaluations, l.iterations, l.evaluations
+        )),
+    };
+    Ok(plan)
+}

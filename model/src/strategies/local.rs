@@ -1,0 +1,337 @@
+//! Local redundancy resolution by gradient projection (MODEL.md §6): integrate
+//! ζ̇ = c_H·∇_ζ φ_local(ζ, t) along the task, inside the carriage bounds.
+//!
+//! The flow is stiff: with c_H = 25 the barrier terms give Hessian eigenvalues of order 10⁴ s⁻¹,
+//! so one explicit Euler step per 5 ms sample diverges, and explicit sub-steps would need ~40 per
+//! sample. We integrate with the linearly implicit (Rosenbrock–Euler) step
+//!   Δζ = h·c_H·(I − h·c_H·H₋)⁻¹·∇φ,
+//! where H₋ is the negative semi-definite part of the finite-difference Hessian of φ_local (the
+//! modified-Newton safeguard, so the system is always positive definite). That step is stable for
+//! any h; the step size adapts so that no sub-step moves a carriage by more than `max_step`.
+//! Gradient and Hessian are central differences with step `gradient_step`.
+
+use std::time::Instant;
+
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+
+use crate::carriage::Carriage;
+use crate::control::SolveControl;
+use crate::error::{ModelError, Result};
+use crate::eval::Evaluator;
+use crate::plan::{Plan, SolverReport, SolverStatus, StageReport};
+use crate::robot::Robot;
+use crate::settings::Settings;
+use crate::task::Task;
+
+use super::optim::nelder_mead;
+
+/// Stage-1 output: the sampled reference ζᴿ(k) and how it was obtained.
+#[derive(Debug, Clone)]
+pub struct LocalRun {
+    /// ζ(k) (m), one row per task sample.
+    pub zeta: Vec<[f64; 3]>,
+    /// Report of the integration.
+    pub report: StageReport,
+}
+
+struct Frame<'a> {
+    ev: &'a Evaluator<'a>,
+    settings: &'a Settings,
+    pose: [f64; 3],
+    pose_dot: [f64; 3],
+    pose_ddot: [f64; 3],
+    zd: [f64; 3],
+    zdd: [f64; 3],
+}
+
+impl Frame<'_> {
+    fn phi(&self, z: &[f64; 3]) -> f64 {
+        self.ev
+            .local_phi(self.settings, &self.pose, &self.pose_dot, &self.pose_ddot, z, &self.zd, &self.zdd)
+    }
+}
+
+/// Central-difference gradient and Hessian of φ_local at z (19 evaluations), or None where a
+/// stencil point is infeasible.
+fn grad_hess(fr: &Frame, z: &[f64; 3], h: f64, evals: &mut u64) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    let f0 = fr.phi(z);
+    *evals += 1;
+    if !f0.is_finite() {
+        return None;
+    }
+    let mut g = Vector3::zeros();
+    let mut hm = Matrix3::zeros();
+    let mut fp = [0.0; 3];
+    let mut fm = [0.0; 3];
+    for i in 0..3 {
+        let mut a = *z;
+        a[i] += h;
+        let mut b = *z;
+        b[i] -= h;
+        fp[i] = fr.phi(&a);
+        fm[i] = fr.phi(&b);
+        *evals += 2;
+        if !fp[i].is_finite() || !fm[i].is_finite() {
+            return None;
+        }
+        g[i] = (fp[i] - fm[i]) / (2.0 * h);
+        hm[(i, i)] = (fp[i] - 2.0 * f0 + fm[i]) / (h * h);
+    }
+    for i in 0..3 {
+        for j in (i + 1)..3 {
+            let mut v = [0.0; 4];
+            for (s, (si, sj)) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].iter().enumerate() {
+                let mut x = *z;
+                x[i] += si * h;
+                x[j] += sj * h;
+                v[s] = fr.phi(&x);
+            }
+            *evals += 4;
+            if v.iter().any(|x| !x.is_finite()) {
+                return None;
+            }
+            let hij = (v[0] - v[1] - v[2] + v[3]) / (4.0 * h * h);
+            hm[(i, j)] = hij;
+            hm[(j, i)] = hij;
+        }
+    }
+    Some((g, hm))
+}
+
+/// Negative semi-definite part of a symmetric 3×3 matrix.
+fn neg_part(h: &Matrix3<f64>) -> Matrix3<f64> {
+    match SymmetricEigen::try_new(*h, 1e-14, 200) {
+        Some(e) => {
+            let mut d = e.eigenvalues;
+            for v in d.iter_mut() {
+                *v = v.min(0.0);
+            }
+            e.eigenvectors * Matrix3::from_diagonal(&d) * e.eigenvectors.transpose()
+        }
+        None => Matrix3::zeros(),
+    }
+}
+
+fn bounds(robot: &Robot) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [0.0; 3];
+    let mut hi = [0.0; 3];
+    for i in 0..3 {
+        let c = &robot.chains[i];
+        let m = 1e-6 * (c.zeta_max - c.zeta_min);
+        lo[i] = c.zeta_min + m;
+        hi[i] = c.zeta_max - m;
+    }
+    (lo, hi)
+}
+
+/// The maximiser of φ_local at t₀ with the task at rest: best point of a 5×5×5 grid, refined by
+/// Nelder–Mead.
+fn initial_zeta(ev: &Evaluator, task: &Task, settings: &Settings, ctl: &SolveControl, evals: &mut u64) -> Result<[f64; 3]> {
+    let robot = ev.robot();
+    let (lo, hi) = bounds(robot);
+    let fr = Frame {
+        ev,
+        settings,
+        pose: task.pose[0],
+        pose_dot: [0.0; 3],
+        pose_ddot: [0.0; 3],
+        zd: [0.0; 3],
+        zdd: [0.0; 3],
+    };
+    let mut best = ([robot.chains[0].zeta_lock, robot.chains[1].zeta_lock, robot.chains[2].zeta_lock], f64::NEG_INFINITY);
+    best.1 = fr.phi(&best.0);
+    let grid = 5;
+    for a in 0..grid {
+        for b in 0..grid {
+            for c in 0..grid {
+                let idx = [a, b, c];
+                let mut z = [0.0; 3];
+                for i in 0..3 {
+                    z[i] = lo[i] + (hi[i] - lo[i]) * (idx[i] as f64 + 0.5) / grid as f64;
+                }
+                let v = fr.phi(&z);
+                *evals += 1;
+                if v > best.1 {
+                    best = (z, v);
+                }
+            }
+        }
+    }
+    let step = [
+        0.05 * (hi[0] - lo[0]),
+        0.05 * (hi[1] - lo[1]),
+        0.05 * (hi[2] - lo[2]),
+    ];
+    let r = nelder_mead(
+        |z| fr.phi(z),
+        &best.0,
+        Some(best.1),
+        &step,
+        &lo,
+        &hi,
+        1e-13,
+        1e-9,
+        settings.local.initial_ascent_steps,
+        ctl,
+    )
+    .map_err(ModelError::Stopped)?;
+    *evals += r.evaluations;
+    Ok(if r.f >= best.1 { r.x } else { best.0 })
+}
+
+/// Run the local scheme and return the sampled ζ(k). `progress` receives values in [0, 1].
+pub fn local_reference(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+    mut progress: impl FnMut(f64),
+) -> Result<LocalRun> {
+    let start = Instant::now();
+    let o = &settings.local;
+    let ev = Evaluator::new(robot, task.len(), true);
+    let (lo, hi) = bounds(robot);
+    let mut evals = 0u64;
+    let z0 = match o.zeta0 {
+        Some(z) => {
+            for i in 0..3 {
+                if !(z[i] > robot.chains[i].zeta_min && z[i] < robot.chains[i].zeta_max) {
+                    return Err(ModelError::invalid(
+                        format!("local.zeta0[{i}]"),
+                        z[i],
+                        format!(
+                            "must lie strictly inside the carriage travel ({}, {})",
+                            robot.chains[i].zeta_min, robot.chains[i].zeta_max
+                        ),
+                    ));
+                }
+            }
+            z
+        }
+        None => initial_zeta(&ev, task, settings, ctl, &mut evals)?,
+    };
+    let n = task.len();
+    let dt = task.dt;
+    let h_fd = o.gradient_step;
+    let ch = settings.c_h;
+    let mut zeta = Vec::with_capacity(n);
+    zeta.push(z0);
+    let mut z = z0;
+    let mut substeps = 0u64;
+    let mut status = SolverStatus::Converged;
+    let mut message = None;
+    for k in 0..n - 1 {
+        if let Some(r) = ctl.should_stop() {
+            return Err(ModelError::Stopped(r));
+        }
+        // carriage rate estimates for φ6 (backward differences of the samples so far)
+        let zd_est;
+        let zdd_est;
+        {
+            let p1 = zeta[k.saturating_sub(1)];
+            let p2 = zeta[k.saturating_sub(2)];
+            let cur = zeta[k];
+            let mut a = [0.0; 3];
+            let mut b = [0.0; 3];
+            for i in 0..3 {
+                a[i] = (cur[i] - p1[i]) / dt;
+                b[i] = (cur[i] - 2.0 * p1[i] + p2[i]) / (dt * dt);
+            }
+            zd_est = a;
+            zdd_est = b;
+        }
+        let mut tau = 0.0;
+        let mut steps_here = 0u64;
+        while tau < dt * (1.0 - 1e-12) {
+            let remaining = dt - tau;
+            let mut h = remaining;
+            // task state at the end of the candidate sub-step (linear interpolation between samples)
+            let w = ((tau + h) / dt).min(1.0);
+            let lerp = |a: &[f64; 3], b: &[f64; 3]| [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])];
+            let fr = Frame {
+                ev: &ev,
+                settings,
+                pose: lerp(&task.pose[k], &task.pose[k + 1]),
+                pose_dot: lerp(&task.pose_dot[k], &task.pose_dot[k + 1]),
+                pose_ddot: lerp(&task.pose_ddot[k], &task.pose_ddot[k + 1]),
+                zd: zd_est,
+                zdd: zdd_est,
+            };
+            let step = match grad_hess(&fr, &z, h_fd, &mut evals) {
+                Some((g, hm)) => {
+                    let hn = neg_part(&hm);
+                    loop {
+                        let sys = Matrix3::identity() - hn * (h * ch);
+                        let d = match sys.cholesky() {
+                            Some(c) => c.solve(&(g * (h * ch))),
+                            None => g * (h * ch),
+                        };
+                        let dmax = d.amax();
+                        if dmax <= o.max_step || h < 1e-12 {
+                            break d;
+                        }
+                        h *= (o.max_step / dmax).clamp(0.1, 0.9);
+                    }
+                }
+                None => {
+                    // A stencil point is infeasible: no step (the carriages hold), flagged.
+                    if message.is_none() {
+                        message = Some(format!("φ_local not finite around ζ at sample {k}; carriages held"));
+                    }
+                    status = SolverStatus::Stalled;
+                    Vector3::zeros()
+                }
+            };
+            for i in 0..3 {
+                z[i] = (z[i] + step[i]).clamp(lo[i], hi[i]);
+            }
+            tau += h;
+            steps_here += 1;
+            substeps += 1;
+            if steps_here >= o.max_substeps_per_sample && tau < dt * (1.0 - 1e-12) {
+                status = SolverStatus::MaxIterations;
+                if message.is_none() {
+                    message = Some(format!("sub-step cap reached at sample {k}"));
+                }
+                break;
+            }
+        }
+        zeta.push(z);
+        if k % 16 == 0 {
+            progress((k + 1) as f64 / (n - 1) as f64);
+        }
+    }
+    progress(1.0);
+    Ok(LocalRun {
+        zeta,
+        report: StageReport {
+            status,
+            iterations: (n - 1) as u64,
+            evaluations: evals,
+            wall_time_s: start.elapsed().as_secs_f64(),
+            substeps: Some(substeps),
+            message,
+        },
+    })
+}
+
+/// The local strategy: stage 1 alone, ζ̇ and ζ̈ by central differences of the samples.
+pub fn local(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
+    let start = Instant::now();
+    let run = local_reference(robot, task, settings, ctl, |p| ctl.set_progress(0.95 * p))?;
+    let carriage = Carriage::from_positions(run.zeta, task.dt);
+    let mut ev = Evaluator::new(robot, task.len(), true);
+    let mut plan = ev.plan(task, &carriage, settings, "local");
+    plan.solver = SolverReport {
+        status: run.report.status,
+        iterations: run.report.iterations,
+        evaluations: run.report.evaluations,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        substeps: run.report.substeps,
+        x: None,
+        stage1: None,
+        stage2: None,
+        message: run.report.message,
+    };
+    Ok(plan)
+}

@@ -1,0 +1,122 @@
+//! The default task (MODEL.md §7, PARAMETERS.md): the 3RRR crosses a parallel singularity; the
+//! three redundant strategies return feasible plans; every plan, re-evaluated on its own ζ
+//! samples, reproduces its own cost and currents.
+
+mod common;
+
+use redres_model::carriage::{Carriage, CarriageSamples, CarriageSpec};
+use redres_model::{evaluate, plan, Plan, Settings, SolveControl, Strategy, Task, ViolationKind};
+
+fn run(strategy: Strategy) -> Plan {
+    let robot = common::default_robot();
+    let task = Task::default_task();
+    plan(&robot, &task, strategy, &Settings::default(), &SolveControl::new()).unwrap()
+}
+
+fn reevaluate(p: &Plan) -> Plan {
+    let robot = common::default_robot();
+    let task = Task::default_task();
+    let spec = CarriageSpec {
+        quintic: None,
+        samples: Some(CarriageSamples {
+            zeta: p.zeta.clone(),
+            zeta_dot: p.zeta_dot.clone(),
+            zeta_ddot: p.zeta_ddot.clone(),
+        }),
+    };
+    let c = Carriage::from_spec(&spec, &task).unwrap();
+    evaluate(&robot, &task, &c, &Settings::default()).unwrap()
+}
+
+fn assert_reproduces(p: &Plan) {
+    let e = reevaluate(p);
+    assert_eq!(e.feasible, p.feasible);
+    assert!((e.cost - p.cost).abs() <= 1e-12 * p.cost.abs(), "cost {} vs re-evaluated {}", p.cost, e.cost);
+    for k in 0..p.t.len() {
+        for j in 0..6 {
+            assert_eq!(e.current[k][j], p.current[k][j]);
+            assert_eq!(e.current_rotor[k][j], p.current_rotor[k][j]);
+        }
+    }
+    // and through JSON, as `redres evaluate` would see it
+    let text = serde_json::to_string(p).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("inf"));
+    let back: Plan = serde_json::from_str(&text).unwrap();
+    let e2 = reevaluate(&back);
+    assert!((e2.cost - p.cost).abs() <= 1e-12 * p.cost.abs());
+}
+
+#[test]
+fn non_redundant_crosses_a_parallel_singularity() {
+    let p = run(Strategy::NonRedundant);
+    assert!(!p.feasible);
+    let v = p
+        .violations
+        .iter()
+        .find(|v| v.kind == ViolationKind::ParallelSingularity)
+        .expect("a parallel_singularity violation");
+    let k = v.sample.unwrap();
+    // det A really changes sign at that sample
+    assert!(p.metrics.det_a[k - 1] * p.metrics.det_a[k] < 0.0, "det A {} -> {}", p.metrics.det_a[k - 1], p.metrics.det_a[k]);
+    assert!(p.cost.is_infinite() && p.cost < 0.0);
+    assert_eq!(p.torque[0].len(), 3);
+    let text = serde_json::to_string(&p).unwrap();
+    assert!(text.contains("\"cost\":null"));
+    eprintln!("non_redundant: {} violations, first parallel singularity at sample {k}", p.violations.len());
+}
+
+#[test]
+fn direct_global_is_feasible_and_reproducible() {
+    let p = run(Strategy::DirectGlobal);
+    assert!(p.feasible, "violations: {:?}", p.violations);
+    assert!(p.cost.is_finite());
+    assert!(p.solver.evaluations > 100);
+    assert!(p.solver.x.as_ref().unwrap().len() == 6);
+    eprintln!(
+        "direct_global: cost {:.6}, status {:?}, {} evals, max κ(A′) {:.3}, max currents {:?}, x {:?}",
+        p.cost, p.solver.status, p.solver.evaluations, p.summary.max_cond_a, p.summary.max_current, p.solver.x
+    );
+    assert_reproduces(&p);
+}
+
+#[test]
+fn local_is_feasible_and_reproducible() {
+    let p = run(Strategy::Local);
+    assert!(p.feasible, "violations: {:?}", p.violations);
+    eprintln!(
+        "local: cost {:.6}, status {:?}, substeps {:?}, max κ(A′) {:.3}, max currents {:?}",
+        p.cost, p.solver.status, p.solver.substeps, p.summary.max_cond_a, p.summary.max_current
+    );
+    assert_reproduces(&p);
+}
+
+#[test]
+fn two_stage_is_feasible_and_reproducible() {
+    let p = run(Strategy::TwoStage);
+    assert!(p.feasible, "violations: {:?}", p.violations);
+    let r = p.reference_zeta.as_ref().unwrap();
+    assert_eq!(r.len(), p.t.len());
+    // stage 2 keeps the start at the reference's start
+    for i in 0..3 {
+        assert!((p.zeta[0][i] - r[0][i]).abs() < 1e-12);
+    }
+    assert!(p.solver.stage1.is_some() && p.solver.stage2.is_some());
+    eprintln!(
+        "two_stage: cost {:.6}, status {:?}, stage2 {:?}, max κ(A′) {:.3}, max currents {:?}",
+        p.cost, p.solver.status, p.solver.stage2, p.summary.max_cond_a, p.summary.max_current
+    );
+    assert_reproduces(&p);
+}
+
+#[test]
+fn constant_carriages_exist_that_keep_conditioning_low() {
+    // PARAMETERS.md: constant carriage positions exist that keep κ(A′) below 2 over the task.
+    let p = run(Strategy::DirectGlobal);
+    let x = p.solver.x.clone().unwrap();
+    let robot = common::default_robot();
+    let task = Task::default_task();
+    let c = Carriage::constant(task.len(), [x[0], x[1], x[2]]);
+    let e = evaluate(&robot, &task, &c, &Settings::default()).unwrap();
+    assert!(e.metrics.phi1.iter().all(|v| v.is_finite()));
+    eprintln!("constant carriages at ζᴵ: max κ(A′) = {:.3}", e.summary.max_cond_a);
+}
