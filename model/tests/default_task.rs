@@ -62,6 +62,9 @@ fn non_redundant_crosses_a_parallel_singularity() {
     assert_eq!(p.torque[0].len(), 3);
     let text = serde_json::to_string(&p).unwrap();
     assert!(text.contains("\"cost\":null"));
+    for v in &p.violations {
+        eprintln!("  {:?} sample {:?} chain {:?}: {}", v.kind, v.sample, v.chain, v.message);
+    }
     eprintln!("non_redundant: {} violations, first parallel singularity at sample {k}", p.violations.len());
 }
 
@@ -108,15 +111,57 @@ fn two_stage_is_feasible_and_reproducible() {
     assert_reproduces(&p);
 }
 
+/// Largest κ(A′) over the task for constant carriages (∞ where unreachable or det A changes sign).
+fn max_cond_constant(robot: &redres_model::Robot, task: &Task, z: &[f64; 3]) -> f64 {
+    let mut worst: f64 = 0.0;
+    let mut sign = 0.0;
+    for pose in &task.pose {
+        let Ok(k) = redres_model::kinematics::position(robot, pose, z) else {
+            return f64::INFINITY;
+        };
+        if sign * k.det_a < 0.0 {
+            return f64::INFINITY;
+        }
+        sign = k.det_a;
+        worst = worst.max(redres_model::metrics::cond_a_normalised(&k, robot.characteristic_length));
+    }
+    worst
+}
+
 #[test]
-fn constant_carriages_exist_that_keep_conditioning_low() {
-    // PARAMETERS.md: constant carriage positions exist that keep κ(A′) below 2 over the task.
-    let p = run(Strategy::DirectGlobal);
-    let x = p.solver.x.clone().unwrap();
+fn constant_carriages_exist_that_keep_conditioning_below_two() {
+    // PARAMETERS.md: "Constant carriage positions exist that keep κ(A′) below 2 over the whole
+    // task", and with every carriage locked at 0 κ(A′) "reaches the hundreds" near the crossing.
     let robot = common::default_robot();
     let task = Task::default_task();
-    let c = Carriage::constant(task.len(), [x[0], x[1], x[2]]);
-    let e = evaluate(&robot, &task, &c, &Settings::default()).unwrap();
-    assert!(e.metrics.phi1.iter().all(|v| v.is_finite()));
-    eprintln!("constant carriages at ζᴵ: max κ(A′) = {:.3}", e.summary.max_cond_a);
+    let locked = max_cond_constant(&robot, &task, &[0.0; 3]);
+    assert!(locked > 100.0, "3RRR max κ(A′) = {locked}");
+    let mut best = ([0.0; 3], f64::INFINITY);
+    let g = 11;
+    for a in 0..g {
+        for b in 0..g {
+            for c in 0..g {
+                let z = [-0.24 + 0.48 * a as f64 / (g - 1) as f64, -0.24 + 0.48 * b as f64 / (g - 1) as f64, -0.24 + 0.48 * c as f64 / (g - 1) as f64];
+                let v = max_cond_constant(&robot, &task, &z);
+                if v < best.1 {
+                    best = (z, v);
+                }
+            }
+        }
+    }
+    let r = redres_model::strategies::optim::nelder_mead(
+        |z| -max_cond_constant(&robot, &task, z),
+        &best.0,
+        None,
+        &[0.02; 3],
+        &[-0.2499; 3],
+        &[0.2499; 3],
+        1e-10,
+        1e-7,
+        4000,
+        &SolveControl::new(),
+    )
+    .unwrap();
+    eprintln!("3RRR at ζ = 0: max κ(A′) = {locked:.1}; best constant ζ = {:?}: max κ(A′) = {:.4}", r.x, -r.f);
+    assert!(-r.f < 2.0, "best constant carriages give max κ(A′) = {}", -r.f);
 }
