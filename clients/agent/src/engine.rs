@@ -445,7 +445,11 @@ impl<'a> Exec<'a> {
                             r?;
                         }
                         self.last_sync = now;
-                        self.next_sync = now + sync_period;
+                        // Fixed cadence; after a long stall, restart it rather than burst.
+                        self.next_sync += sync_period;
+                        if now > self.next_sync + sync_period {
+                            self.next_sync = now + sync_period;
+                        }
                     }
                     if phase == Phase::Motion {
                         self.stream(now).await?;

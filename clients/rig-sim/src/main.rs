@@ -26,6 +26,7 @@ async fn main() -> Result<(), redres_rig_sim::Error> {
         .with_env_filter(
             tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
         )
+        .with_writer(std::io::stderr)
         .init();
     let args = Args::parse();
     let mut rig = Rig::six_axes();
