@@ -536,6 +536,22 @@
     return chart;
   }
 
+  // angles as a continuous trace: a jump of more than π between samples is a wrap of ±2π
+  function unwrap(vals) {
+    let prev = null, off = 0;
+    return vals.map((v) => {
+      if (!isNum(v)) return null;
+      if (prev != null) {
+        const d = v + off - prev;
+        if (d > Math.PI) off -= 2 * Math.PI * Math.round(d / (2 * Math.PI));
+        else if (d < -Math.PI) off += 2 * Math.PI * Math.round(-d / (2 * Math.PI));
+      }
+      prev = v + off;
+      return prev;
+    });
+  }
+  const deg = (vals) => vals.map((v) => (isNum(v) ? v * RAD2DEG : null));
+
   const col = (rows, j, scale = 1) => (rows || []).map((r) => (r && isNum(r[j]) ? r[j] * scale : null));
 
   function totalCurrent(plan, j) {
@@ -599,9 +615,9 @@
 
     // θ
     const ts = [];
-    for (let i = 0; i < 3; i++) ts.push({ label: `θ${i + 1}`, color: MOTOR_COLORS[i], x: t, y: col(plan.theta, i, RAD2DEG), width: 2.4 });
-    if (hasExec) for (let i = 0; i < 3; i++) { const d = execDrive(bundle, i); if (d && d.position) ts.push({ label: `θ${i + 1} measured`, color: MOTOR_COLORS[i], x: d.t, y: d.position.map((v) => (isNum(v) ? v * RAD2DEG : null)), dash: '5 4', width: 1.6, legend: false, kind: 'measured' }); }
-    specs.push({ testid: 'plot-theta', group: 'joints', title: 'Revolute inputs θ', yLabel: 'θ (deg)', series: ts, legend: [...ts.filter((x) => x.legend !== false), ...measuredLegend] });
+    for (let i = 0; i < 3; i++) ts.push({ label: `θ${i + 1}`, color: MOTOR_COLORS[i], x: t, y: deg(unwrap(col(plan.theta, i))), width: 2.4 });
+    if (hasExec) for (let i = 0; i < 3; i++) { const d = execDrive(bundle, i); if (d && d.position) ts.push({ label: `θ${i + 1} measured`, color: MOTOR_COLORS[i], x: d.t, y: deg(unwrap(d.position)), dash: '5 4', width: 1.6, legend: false, kind: 'measured' }); }
+    specs.push({ testid: 'plot-theta', group: 'joints', title: 'Revolute inputs θ', subtitle: 'unwrapped (continuous through ±180°)', yLabel: 'θ (deg)', series: ts, legend: [...ts.filter((x) => x.legend !== false), ...measuredLegend] });
 
     // currents, Figs. 4–5: revolute in one panel, prismatic in the other
     for (const [kind, js, title] of [['revolute', [0, 1, 2], 'Revolute motor currents (θ1–θ3)'], ['prismatic', [3, 4, 5], 'Carriage motor currents (ζ1–ζ3)']]) {

@@ -49,6 +49,7 @@ test('plan view: plots, manipulator, limits, execution overlay, animation, appro
   await checkAnimation(page);
   await checkSeek(page);
   await page.$eval('#time-slider', (s) => { s.value = String(Math.round(s.max / 2)); s.dispatchEvent(new Event('input')); });
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: artifact('mock-plan.png'), fullPage: true });
   assert.equal(await page.isDisabled('#approve-button'), false);
   const ap = await approveViaUi(page, 'rig-7');
@@ -106,6 +107,7 @@ test('compare two plans side by side on equal scales', async () => {
   assert.deepEqual(m1.series.map((x) => x.label[0]), ['A', 'B'], 'metric traces of both plans in one chart');
   assert.match(await page.textContent('#compare-table'), /max \|i\| ζ3/);
   assert.equal(await page.getAttribute('#feasibility-badge-b', 'data-feasible'), 'false');
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: artifact('mock-compare.png'), fullPage: true });
 });
 

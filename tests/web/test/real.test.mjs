@@ -13,6 +13,7 @@ import { fileURLToPath } from 'node:url';
 import { openBrowser, login, artifact } from '../lib/browser.mjs';
 import { checkPlanView, checkAnimation, checkSeek, approveViaUi, plotFacts } from '../lib/checks.mjs';
 import { loadJson } from '../lib/plangen.mjs';
+import { startUiProxy } from '../lib/ui-proxy.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const BIN = process.env.REDRES_BIN || path.resolve(here, '..', '..', '..', 'target', 'debug', 'redres');
@@ -20,7 +21,9 @@ const TOKENS = { planner: 'p-token', approver: 'a-token', reader: 'r-token' };
 const SOLVE_TIMEOUT_MS = Number(process.env.REDRES_WEB_SOLVE_TIMEOUT_MS || 600000);
 const skip = !fs.existsSync(BIN) && process.env.REDRES_WEB_ALLOW_NO_BIN === '1' ? `no binary at ${BIN}` : false;
 
-let proc, base, dataDir, browser, log = '';
+let proc, base, dataDir, browser, proxy, log = '';
+// the page under test: the one the binary serves, or (REDRES_WEB_UI_FROM_DISK=1) the working tree's
+let pageBase;
 const jobs = {};
 
 function freePort() {
@@ -79,6 +82,8 @@ before(async () => {
     if (Date.now() - t0 > 30000) throw new Error(`redres serve not healthy after 30 s:\n${log}`);
     await new Promise((r) => setTimeout(r, 100));
   }
+  pageBase = base;
+  if (process.env.REDRES_WEB_UI_FROM_DISK === '1') { proxy = await startUiProxy(base); pageBase = proxy.url; }
   jobs.twoStage = await submit('two_stage');
   jobs.baseline = await submit('non_redundant');
   jobs.twoStageJob = await waitJob(jobs.twoStage);
@@ -92,6 +97,7 @@ before(async () => {
 
 after(async () => {
   await browser?.close();
+  await proxy?.close();
   if (proc && proc.exitCode == null) {
     proc.kill('SIGTERM');
     await new Promise((r) => { const t = setTimeout(() => { proc.kill('SIGKILL'); r(); }, 10000); proc.on('exit', () => { clearTimeout(t); r(); }); });
@@ -111,7 +117,7 @@ test('approver: two-stage plan drawn, screenshot, approve by click', { skip }, a
   const { page, errors } = browser;
   const plan = jobs.plan;
   assert.equal(plan.strategy, 'two_stage');
-  await login(page, base, TOKENS.approver);
+  await login(page, pageBase, TOKENS.approver);
   // the list shows both jobs; a click opens the two-stage one
   await page.waitForSelector(`#job-list tr[data-job-id="${jobs.twoStage}"]`);
   assert.match(await page.textContent(`#job-list tr[data-job-id="${jobs.twoStage}"]`), /two_stage/);
@@ -124,6 +130,7 @@ test('approver: two-stage plan drawn, screenshot, approve by click', { skip }, a
   await checkSeek(page);
   await page.$eval('#time-slider', (s) => { s.value = String(Math.round(s.max / 2)); s.dispatchEvent(new Event('input')); });
   assert.equal(await page.$eval('[data-testid=manipulator] .closure-warning', (e) => e.textContent), '', 'every chain closes mid-task');
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: artifact('plan.png'), fullPage: true });
   for (const id of ['plot-currents-revolute', 'plot-currents-prismatic', 'manipulator']) {
     await (await page.$(`[data-testid=${id}]`)).screenshot({ path: artifact(`${id}.png`) });
@@ -143,15 +150,16 @@ test('approver: two-stage plan drawn, screenshot, approve by click', { skip }, a
   assert.equal(job.approval.plan_sha256, shown.sha);
   assert.equal(job.approval.approved_by, shown.by);
   assert.equal(await page.isDisabled('#approve-button'), true, 'approved: button disabled');
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: artifact('plan-approved.png'), fullPage: false });
   assert.deepEqual(errors.filter((e) => !/Failed to load resource/.test(e)), []);
-  const foreign = browser.requests.filter((u) => !u.startsWith(base) && !u.startsWith('data:'));
+  const foreign = browser.requests.filter((u) => !u.startsWith(pageBase) && !u.startsWith('data:'));
   assert.deepEqual(foreign, [], 'offline: nothing fetched from elsewhere');
 });
 
 test('the non-redundant baseline is shown infeasible and cannot be approved', { skip }, async () => {
   const { page } = browser;
-  await login(page, base, TOKENS.approver, `#/jobs/${jobs.baseline}`);
+  await login(page, pageBase, TOKENS.approver, `#/jobs/${jobs.baseline}`);
   await page.waitForSelector('[data-testid=plan-view][data-state=ready]', { timeout: 30000 });
   const feasible = (await call('GET', `/v1/jobs/${jobs.baseline}/plan`, TOKENS.reader)).json.feasible;
   assert.equal(await page.getAttribute('#feasibility-badge', 'data-feasible'), String(feasible));
@@ -163,7 +171,7 @@ test('the non-redundant baseline is shown infeasible and cannot be approved', { 
 
 test('planner: approve button absent or disabled, and the service refuses', { skip }, async () => {
   const { page } = browser;
-  await login(page, base, TOKENS.planner, `#/jobs/${jobs.twoStage}`);
+  await login(page, pageBase, TOKENS.planner, `#/jobs/${jobs.twoStage}`);
   await page.waitForSelector('[data-testid=plan-view][data-state=ready]', { timeout: 30000 });
   const btn = await page.$('#approve-button');
   assert.ok(btn === null || (await btn.isDisabled()), 'no enabled approve button for a planner');
@@ -173,7 +181,7 @@ test('planner: approve button absent or disabled, and the service refuses', { sk
 
 test('compare two plans side by side on equal scales', { skip }, async () => {
   const { page } = browser;
-  await login(page, base, TOKENS.reader);
+  await login(page, pageBase, TOKENS.reader);
   for (const id of [jobs.twoStage, jobs.baseline]) {
     await page.waitForSelector(`#job-list tr[data-job-id="${id}"]`);
     await page.check(`#job-list tr[data-job-id="${id}"] [data-testid=compare-check]`);
@@ -189,5 +197,6 @@ test('compare two plans side by side on equal scales', { skip }, async () => {
   assert.equal((await page.$$('[data-testid=manipulator-a], [data-testid=manipulator-b]')).length, 2);
   const m1 = await plotFacts(page, 'plot-metric-phi1-ab');
   assert.deepEqual(m1.series.map((x) => x.label[0]), ['A', 'B'], 'metric traces of both plans in one chart');
+  await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: artifact('compare.png'), fullPage: true });
 });
