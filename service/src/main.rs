@@ -1,1 +1,52 @@
-fn main() {}
+//! `redres`: the command-line entry point (plan, evaluate, serve, openapi).
+//!
+//! Why it exists: one binary for lab scripts and for the service; all logic lives in the
+//! `redres_service` library so tests drive the same code.
+
+use clap::Parser;
+use redres_service::cli::{self, Cli, Command};
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan {
+            robot,
+            task,
+            strategy,
+            settings,
+            out,
+        } => cli::run_plan(
+            robot.as_deref(),
+            &task,
+            &strategy,
+            settings.as_deref(),
+            out.as_deref(),
+        ),
+        Command::Evaluate {
+            robot,
+            task,
+            carriage,
+            settings,
+            out,
+        } => cli::run_evaluate(
+            robot.as_deref(),
+            &task,
+            &carriage,
+            settings.as_deref(),
+            out.as_deref(),
+        ),
+        Command::Serve {
+            bind,
+            data_dir,
+            config,
+        } => redres_service::server::run_from_cli(bind, data_dir, config),
+        Command::Openapi => {
+            println!("{}", redres_service::api::openapi_json());
+            Ok(())
+        }
+    };
+    if let Err(e) = result {
+        eprintln!("redres: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

@@ -435,7 +435,15 @@
     const ext = extentOf(spec);
     const xd = dom && dom.x ? dom.x : spec.xDomain || ext.x;
     const xDom = Number.isFinite(xd[0]) && xd[1] > xd[0] ? xd : [0, 1];
-    const yDom = padDomain(dom && dom.y ? dom.y : ext.y);
+    let yRaw = dom && dom.y ? dom.y : ext.y;
+    let subtitle = spec.subtitle || '';
+    if (isNum(spec.clampAbs) && Number.isFinite(yRaw[0])) {
+      // keep the limits readable: values far beyond them (singular samples) go off scale, said so
+      const over = Math.max(Math.abs(ext.y[0]), Math.abs(ext.y[1]));
+      yRaw = [Math.max(yRaw[0], -spec.clampAbs), Math.min(yRaw[1], spec.clampAbs)];
+      if (over > spec.clampAbs) subtitle = `off scale: |${spec.clampWhat || 'y'}| up to ${fmt(over, 1)} ${spec.clampUnit || ''}`.trim();
+    }
+    const yDom = padDomain(yRaw);
     const pw = W - m.l - m.r, ph = H - m.t - m.b;
     const sx = (x) => m.l + ((x - xDom[0]) / (xDom[1] - xDom[0])) * pw;
     const sy = (y) => m.t + ph - ((y - yDom[0]) / (yDom[1] - yDom[0])) * ph;
@@ -443,7 +451,7 @@
     const svg = s('svg', { class: 'plot', viewBox: `0 0 ${W} ${H}`, 'data-testid': spec.testid, role: 'img', 'aria-label': spec.title, preserveAspectRatio: 'xMidYMid meet' });
     svg.append(s('defs', {}, s('clipPath', { id: clipId }, s('rect', { x: m.l, y: m.t, width: pw, height: ph }))));
     svg.append(s('text', { x: m.l, y: 19, class: 'plot-title', text: spec.title }));
-    if (spec.subtitle) svg.append(s('text', { x: W - m.r, y: 19, class: 'plot-subtitle', 'text-anchor': 'end', text: spec.subtitle }));
+    if (subtitle) svg.append(s('text', { x: W - m.r, y: 19, class: `plot-subtitle${subtitle.startsWith('off scale') ? ' off-scale' : ''}`, 'text-anchor': 'end', text: subtitle }));
     // legend
     const legend = s('g', { class: 'legend' });
     legendItems.forEach((it, i) => {
@@ -632,6 +640,7 @@
       ];
       specs.push({
         testid: `plot-currents-${kind}`, group: 'currents', title, subtitle: 'mechanism + rotor', yLabel: 'current (A)', series, hlines: hl,
+        clampAbs: 2 * Math.max(...peak.filter(isNum), 0) || null, clampWhat: 'i', clampUnit: 'A',
         legend: [...series.filter((x) => x.legend !== false), ...measuredLegend, { label: 'continuous', color: '#b00020', dash: '8 4', width: 1.6 }, { label: 'peak', color: '#b00020', dash: '2 3', width: 1.6 }],
         note: present.length ? null : 'no carriage motors: 3RRR (ζ locked)',
       });
@@ -831,24 +840,24 @@
       plan.feasible ? '✔ feasible' : `✘ infeasible (${(plan.violations || []).length} violation${(plan.violations || []).length === 1 ? '' : 's'})`);
   }
 
-  function violationsTable(plan) {
+  function violationsTable(plan, { compact = false } = {}) {
     const v = plan.violations || [];
     if (!v.length) return h('p', { class: 'muted', id: 'violations-none' }, 'No violations: every sample reachable and non-singular, every limit respected.');
     const byKind = {};
     for (const x of v) byKind[x.kind] = (byKind[x.kind] || 0) + 1;
     const unit = (x) => ({ unreachable: 'm', zeta_limit: 'm', current_peak: 'A', current_continuous: 'A' }[x.kind] || '');
-    const rows = v.slice(0, 60).map((x) => h('tr', { 'data-kind': x.kind },
+    const rows = v.slice(0, 60).map((x) => h('tr', { 'data-kind': x.kind, title: x.message || '' },
       h('td', {}, h('span', { class: 'kind' }, x.kind)),
       h('td', { class: 'num' }, x.sample ?? '—'),
       h('td', { class: 'num' }, x.t != null ? fmt(x.t, 3) : '—'),
-      h('td', {}, x.chain != null ? `chain ${x.chain}` : x.input != null ? `${MOTOR_NAMES[x.input - 1] || 'input ' + x.input} motor` : '—'),
+      h('td', {}, x.input != null ? `${MOTOR_NAMES[x.input - 1] || 'input ' + x.input} motor` : x.chain != null ? `chain ${x.chain}` : '—'),
       h('td', { class: 'num' }, `${fmt(x.value, 4)} ${unit(x)}`),
       h('td', { class: 'num' }, `${fmt(x.limit, 4)} ${unit(x)}`),
-      h('td', {}, x.message || '')));
+      compact ? null : h('td', {}, x.message || '')));
     return h('div', {},
       h('p', { class: 'summary-line' }, Object.entries(byKind).map(([k, n]) => `${n} × ${k}`).join(' · ')),
-      h('table', { id: 'violations-table', 'data-testid': 'violations-table', class: 'data' },
-        h('thead', {}, h('tr', {}, ['kind', 'sample', 't (s)', 'where', 'value', 'limit', 'message'].map((x) => h('th', {}, x)))),
+      h('table', { id: compact ? null : 'violations-table', 'data-testid': compact ? 'violations-table-compact' : 'violations-table', class: 'data' },
+        h('thead', {}, h('tr', {}, ['kind', 'sample', 't (s)', 'where', 'value', 'limit', compact ? null : 'message'].filter(Boolean).map((x) => h('th', {}, x)))),
         h('tbody', {}, rows)),
       v.length > 60 ? h('p', { class: 'muted' }, `… and ${v.length - 60} more`) : null);
   }
@@ -1116,8 +1125,8 @@
       h('div', { class: 'top-grid' },
         section('Summary', table),
         section('Feasibility', h('div', { class: 'compare-row' },
-          h('div', {}, h('h4', {}, 'A'), feasibilityBadgeFor(A.plan, 'a'), violationsTable(A.plan)),
-          h('div', {}, h('h4', {}, 'B'), feasibilityBadgeFor(B.plan, 'b'), violationsTable(B.plan))))),
+          h('div', {}, h('h4', {}, 'A'), feasibilityBadgeFor(A.plan, 'a'), violationsTable(A.plan, { compact: true })),
+          h('div', {}, h('h4', {}, 'B'), feasibilityBadgeFor(B.plan, 'b'), violationsTable(B.plan, { compact: true }))))),
       section('Manipulators (same scale)', h('div', { class: 'compare-row' }, h('div', { class: 'drawing-box' }, h('h4', {}, link(A, 'A')), vA.el), h('div', { class: 'drawing-box' }, h('h4', {}, link(B, 'B')), vB.el)), controls),
       section('Joint trajectories, A left and B right', rows.filter((r) => r.group === 'joints').map((r) => r.el)),
       section('Motor currents against limits, A left and B right', rows.filter((r) => r.group === 'currents').map((r) => r.el)),

@@ -1,0 +1,222 @@
+//! Bearer-token authentication and role checks.
+//!
+//! Why it exists: every call of INTERFACE.md names the role it needs. A token has one role:
+//! `reader`, `planner`, `approver`, `agent` or `admin`; every role includes `reader`, and `admin`
+//! includes all. Tokens are configured as SHA-256 digests (the service never stores a token), or
+//! for development as plain `REDRES_TOKENS="role:token,..."`, which are hashed on load.
+
+use std::collections::HashMap;
+
+use axum::extract::FromRequestParts;
+use axum::http::request::Parts;
+use serde::Deserialize;
+
+use crate::canon::sha256_hex;
+use crate::error::ApiError;
+use crate::server::AppState;
+
+/// A token's role.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Read jobs and plans.
+    Reader,
+    /// Submit, cancel, evaluate.
+    Planner,
+    /// Approve plans.
+    Approver,
+    /// Lease approved jobs, post executions.
+    Agent,
+    /// Everything.
+    Admin,
+}
+
+impl Role {
+    /// The wire name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Role::Reader => "reader",
+            Role::Planner => "planner",
+            Role::Approver => "approver",
+            Role::Agent => "agent",
+            Role::Admin => "admin",
+        }
+    }
+
+    /// Whether a token with this role may do what `required` may.
+    pub fn allows(self, required: Role) -> bool {
+        self == Role::Admin || self == required || required == Role::Reader
+    }
+}
+
+impl std::str::FromStr for Role {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Ok(match s {
+            "reader" => Role::Reader,
+            "planner" => Role::Planner,
+            "approver" => Role::Approver,
+            "agent" => Role::Agent,
+            "admin" => Role::Admin,
+            _ => {
+                return Err(format!(
+                    "unknown role {s:?}; expected reader, planner, approver, agent or admin"
+                ))
+            }
+        })
+    }
+}
+
+/// One configured token.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TokenConfig {
+    /// Who holds it (recorded in approvals and executions).
+    pub name: String,
+    /// Its role.
+    pub role: Role,
+    /// Lower-case hex SHA-256 of the token.
+    pub sha256: String,
+}
+
+impl TokenConfig {
+    /// A token given in plain text (development): named `role-<first 8 hex of its digest>`.
+    pub fn plain(role: Role, token: &str) -> TokenConfig {
+        let sha256 = sha256_hex(token.as_bytes());
+        TokenConfig {
+            name: format!("{}-{}", role.as_str(), &sha256[..8]),
+            role,
+            sha256,
+        }
+    }
+}
+
+/// The caller, once authenticated.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Caller {
+    /// Token name.
+    pub name: String,
+    /// Token role.
+    pub role: Role,
+}
+
+impl Caller {
+    /// `Ok` when the caller's role allows `required`, else 403.
+    pub fn require(&self, required: Role) -> Result<(), ApiError> {
+        if self.role.allows(required) {
+            Ok(())
+        } else {
+            Err(ApiError::Forbidden(format!(
+                "this call needs the {} role; the token has {}",
+                required.as_str(),
+                self.role.as_str()
+            )))
+        }
+    }
+}
+
+/// Digest → holder.
+#[derive(Debug, Clone, Default)]
+pub struct Tokens {
+    by_digest: HashMap<String, Caller>,
+}
+
+impl Tokens {
+    /// Index the configured tokens.
+    pub fn new(tokens: &[TokenConfig]) -> Tokens {
+        Tokens {
+            by_digest: tokens
+                .iter()
+                .map(|t| {
+                    (
+                        t.sha256.to_ascii_lowercase(),
+                        Caller {
+                            name: t.name.clone(),
+                            role: t.role,
+                        },
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    /// Number of tokens.
+    pub fn len(&self) -> usize {
+        self.by_digest.len()
+    }
+
+    /// Whether none are configured.
+    pub fn is_empty(&self) -> bool {
+        self.by_digest.is_empty()
+    }
+
+    /// Authenticate an `Authorization` header value.
+    pub fn authenticate(&self, header: Option<&str>) -> Result<Caller, ApiError> {
+        let Some(h) = header else {
+            return Err(ApiError::Unauthorized(
+                "missing Authorization: Bearer token".into(),
+            ));
+        };
+        let token = h
+            .strip_prefix("Bearer ")
+            .or_else(|| h.strip_prefix("bearer "))
+            .map(str::trim)
+            .filter(|t| !t.is_empty())
+            .ok_or_else(|| {
+                ApiError::Unauthorized("the Authorization header must be `Bearer TOKEN`".into())
+            })?;
+        self.by_digest
+            .get(&sha256_hex(token.as_bytes()))
+            .cloned()
+            .ok_or_else(|| ApiError::Unauthorized("unknown token".into()))
+    }
+}
+
+impl FromRequestParts<AppState> for Caller {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
+        let h = parts
+            .headers
+            .get(axum::http::header::AUTHORIZATION)
+            .and_then(|v| v.to_str().ok());
+        state.tokens.authenticate(h)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roles_include_reader_and_admin_includes_all() {
+        for r in [
+            Role::Reader,
+            Role::Planner,
+            Role::Approver,
+            Role::Agent,
+            Role::Admin,
+        ] {
+            assert!(r.allows(Role::Reader));
+            assert!(Role::Admin.allows(r));
+        }
+        assert!(!Role::Planner.allows(Role::Approver));
+        assert!(!Role::Reader.allows(Role::Planner));
+        assert!(!Role::Agent.allows(Role::Planner));
+    }
+
+    #[test]
+    fn tokens_authenticate_by_digest() {
+        let t = Tokens::new(&[TokenConfig::plain(Role::Planner, "s3cret")]);
+        assert_eq!(
+            t.authenticate(Some("Bearer s3cret")).unwrap().role,
+            Role::Planner
+        );
+        assert!(t.authenticate(Some("Bearer nope")).is_err());
+        assert!(t.authenticate(Some("Basic s3cret")).is_err());
+        assert!(t.authenticate(None).is_err());
+    }
+}

@@ -1,0 +1,287 @@
+//! Service configuration: defaults, a TOML file, environment overrides, command-line flags.
+//!
+//! Why it exists: `redres serve` must run with no configuration at all (127.0.0.1:8080, store in
+//! ./redres-data), while deployments set everything from a file or the environment. Precedence,
+//! lowest first: defaults, the TOML file (`--config` or `REDRES_CONFIG`), `REDRES_*` variables,
+//! flags. Unknown keys in the file are errors (a misspelt limit must not silently default).
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::auth::{Role, TokenConfig};
+use crate::store::sqlite::Durability;
+
+/// Log output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LogFormat {
+    /// Human-readable lines.
+    #[default]
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// Everything `redres serve` can be told.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Listen address (`REDRES_BIND`).
+    pub bind: String,
+    /// Store directory (`REDRES_DATA_DIR`).
+    pub data_dir: PathBuf,
+    /// SQLite durability (`REDRES_SYNCHRONOUS` = normal | full).
+    pub synchronous: Durability,
+    /// Solver worker threads; 0 = number of cores (`REDRES_WORKERS`).
+    pub workers: usize,
+    /// Bound on jobs accepted and not finished; beyond it submits get 429
+    /// (`REDRES_QUEUE_CAPACITY`).
+    pub queue_capacity: usize,
+    /// Per-job solve time limit, s (`REDRES_JOB_TIME_LIMIT_S`).
+    pub job_time_limit_s: f64,
+    /// Worker lease, s: a job whose worker stops renewing is claimable again after this
+    /// (`REDRES_LEASE_S`).
+    pub lease_s: f64,
+    /// Starts after which a job whose worker keeps dying is failed (`REDRES_MAX_ATTEMPTS`).
+    pub max_attempts: u32,
+    /// Agent lease, s (`REDRES_AGENT_LEASE_S`).
+    pub agent_lease_s: f64,
+    /// Whole-request timeout, s (`REDRES_REQUEST_TIMEOUT_S`).
+    pub request_timeout_s: f64,
+    /// Largest request body, bytes (`REDRES_MAX_BODY_BYTES`).
+    pub max_body_bytes: usize,
+    /// Requests in flight at once over the whole service; beyond it 429 (`REDRES_MAX_IN_FLIGHT`).
+    pub max_in_flight: usize,
+    /// Largest task (samples) of a job (`REDRES_MAX_JOB_SAMPLES`).
+    pub max_job_samples: usize,
+    /// Largest task (samples) of `POST /v1/evaluate` (`REDRES_MAX_EVALUATE_SAMPLES`).
+    pub max_evaluate_samples: usize,
+    /// Evaluations computed at once; 0 = number of cores (`REDRES_EVALUATE_CONCURRENCY`).
+    pub evaluate_concurrency: usize,
+    /// On SIGTERM, how long running jobs may go on before they are requeued, s
+    /// (`REDRES_SHUTDOWN_GRACE_S`).
+    pub shutdown_grace_s: f64,
+    /// Log format (`REDRES_LOG_FORMAT` = text | json).
+    pub log_format: LogFormat,
+    /// Bearer tokens, as SHA-256 digests. `REDRES_TOKENS="role:token,..."` adds plain tokens
+    /// (development and tests).
+    pub tokens: Vec<TokenConfig>,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            bind: "127.0.0.1:8080".into(),
+            data_dir: PathBuf::from("./redres-data"),
+            synchronous: Durability::Normal,
+            workers: 0,
+            queue_capacity: 64,
+            job_time_limit_s: 300.0,
+            lease_s: 30.0,
+            max_attempts: 3,
+            agent_lease_s: 120.0,
+            request_timeout_s: 30.0,
+            max_body_bytes: 8 << 20,
+            max_in_flight: 512,
+            max_job_samples: 100_001,
+            max_evaluate_samples: 20_001,
+            evaluate_concurrency: 0,
+            shutdown_grace_s: 20.0,
+            log_format: LogFormat::Text,
+            tokens: Vec::new(),
+        }
+    }
+}
+
+fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+impl Config {
+    /// Read a TOML file.
+    pub fn from_file(path: &Path) -> Result<Config, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Defaults, then the file (`file`, else `REDRES_CONFIG`), then `REDRES_*` from `env`.
+    pub fn load(
+        file: Option<&Path>,
+        env: impl Fn(&str) -> Option<String>,
+    ) -> Result<Config, String> {
+        let file = file
+            .map(Path::to_path_buf)
+            .or_else(|| env("REDRES_CONFIG").map(PathBuf::from));
+        let mut c = match file {
+            Some(f) => Config::from_file(&f)?,
+            None => Config::default(),
+        };
+        c.apply_env(env)?;
+        c.check()?;
+        Ok(c)
+    }
+
+    /// Apply `REDRES_*` overrides.
+    pub fn apply_env(&mut self, env: impl Fn(&str) -> Option<String>) -> Result<(), String> {
+        fn num<T: std::str::FromStr>(name: &str, v: &str) -> Result<T, String> {
+            v.trim()
+                .parse()
+                .map_err(|_| format!("{name}: not a valid number: {v:?}"))
+        }
+        if let Some(v) = env("REDRES_BIND") {
+            self.bind = v;
+        }
+        if let Some(v) = env("REDRES_DATA_DIR") {
+            self.data_dir = PathBuf::from(v);
+        }
+        if let Some(v) = env("REDRES_SYNCHRONOUS") {
+            self.synchronous = match v.as_str() {
+                "normal" => Durability::Normal,
+                "full" => Durability::Full,
+                _ => {
+                    return Err(format!(
+                        "REDRES_SYNCHRONOUS: expected normal or full, got {v:?}"
+                    ))
+                }
+            };
+        }
+        macro_rules! n {
+            ($var:literal, $field:ident) => {
+                if let Some(v) = env($var) {
+                    self.$field = num($var, &v)?;
+                }
+            };
+        }
+        n!("REDRES_WORKERS", workers);
+        n!("REDRES_QUEUE_CAPACITY", queue_capacity);
+        n!("REDRES_JOB_TIME_LIMIT_S", job_time_limit_s);
+        n!("REDRES_LEASE_S", lease_s);
+        n!("REDRES_MAX_ATTEMPTS", max_attempts);
+        n!("REDRES_AGENT_LEASE_S", agent_lease_s);
+        n!("REDRES_REQUEST_TIMEOUT_S", request_timeout_s);
+        n!("REDRES_MAX_BODY_BYTES", max_body_bytes);
+        n!("REDRES_MAX_IN_FLIGHT", max_in_flight);
+        n!("REDRES_MAX_JOB_SAMPLES", max_job_samples);
+        n!("REDRES_MAX_EVALUATE_SAMPLES", max_evaluate_samples);
+        n!("REDRES_EVALUATE_CONCURRENCY", evaluate_concurrency);
+        n!("REDRES_SHUTDOWN_GRACE_S", shutdown_grace_s);
+        if let Some(v) = env("REDRES_LOG_FORMAT") {
+            self.log_format = match v.as_str() {
+                "text" => LogFormat::Text,
+                "json" => LogFormat::Json,
+                _ => {
+                    return Err(format!(
+                        "REDRES_LOG_FORMAT: expected text or json, got {v:?}"
+                    ))
+                }
+            };
+        }
+        if let Some(v) = env("REDRES_TOKENS") {
+            for item in v.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+                let (role, token) = item.split_once(':').ok_or_else(|| {
+                    "REDRES_TOKENS: expected role:token[,role:token...]".to_string()
+                })?;
+                let role: Role = role
+                    .parse()
+                    .map_err(|e: String| format!("REDRES_TOKENS: {e}"))?;
+                self.tokens.push(TokenConfig::plain(role, token));
+            }
+        }
+        Ok(())
+    }
+
+    /// Reject values that cannot work.
+    pub fn check(&self) -> Result<(), String> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("{name}: must be > 0 (got {v})"))
+            }
+        };
+        pos("job_time_limit_s", self.job_time_limit_s)?;
+        pos("lease_s", self.lease_s)?;
+        pos("agent_lease_s", self.agent_lease_s)?;
+        pos("request_timeout_s", self.request_timeout_s)?;
+        pos("shutdown_grace_s", self.shutdown_grace_s)?;
+        for (name, v) in [
+            ("queue_capacity", self.queue_capacity),
+            ("max_body_bytes", self.max_body_bytes),
+            ("max_in_flight", self.max_in_flight),
+            ("max_job_samples", self.max_job_samples),
+            ("max_evaluate_samples", self.max_evaluate_samples),
+            ("max_attempts", self.max_attempts as usize),
+        ] {
+            if v == 0 {
+                return Err(format!("{name}: must be > 0"));
+            }
+        }
+        for (i, t) in self.tokens.iter().enumerate() {
+            if t.sha256.len() != 64 || !t.sha256.bytes().all(|b| b.is_ascii_hexdigit()) {
+                return Err(format!("tokens[{i}].sha256: must be 64 hex digits"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Worker threads to start.
+    pub fn worker_count(&self) -> usize {
+        if self.workers == 0 {
+            cores()
+        } else {
+            self.workers
+        }
+    }
+
+    /// Evaluations at once.
+    pub fn evaluate_slots(&self) -> usize {
+        if self.evaluate_concurrency == 0 {
+            cores()
+        } else {
+            self.evaluate_concurrency
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    #[test]
+    fn defaults_run_without_config() {
+        let c = Config::load(None, |_| None).unwrap();
+        assert_eq!(c.bind, "127.0.0.1:8080");
+        assert_eq!(c.data_dir, PathBuf::from("./redres-data"));
+        assert!(c.worker_count() >= 1);
+    }
+
+    #[test]
+    fn env_overrides_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("s.toml");
+        std::fs::write(&f, "bind = \"0.0.0.0:9\"\nqueue_capacity = 5\n").unwrap();
+        let env: HashMap<&str, &str> = [
+            ("REDRES_QUEUE_CAPACITY", "7"),
+            ("REDRES_TOKENS", "planner:abc,admin:xyz"),
+        ]
+        .into();
+        let c = Config::load(Some(&f), |k| env.get(k).map(|s| s.to_string())).unwrap();
+        assert_eq!(c.bind, "0.0.0.0:9");
+        assert_eq!(c.queue_capacity, 7);
+        assert_eq!(c.tokens.len(), 2);
+    }
+
+    #[test]
+    fn unknown_key_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("s.toml");
+        std::fs::write(&f, "queue_capacty = 5\n").unwrap();
+        let e = Config::load(Some(&f), |_| None).unwrap_err();
+        assert!(e.contains("queue_capacty"), "{e}");
+    }
+}

@@ -1,0 +1,459 @@
+//! The bounded solver pool: fixed worker threads that take jobs from the store.
+//!
+//! Why it exists: solves are CPU-bound and blocking, so they must never run on the async runtime.
+//! A fixed set of OS threads (cores by default) claims jobs from the durable store (the store's
+//! queued jobs *are* the queue); this module's in-memory part is only
+//! - a bound on work accepted and not finished ([`Pool::try_reserve`]): a submit beyond it is
+//!   answered 429 at once, so the runtime never blocks and the backlog never grows unbounded;
+//! - the [`SolveControl`] of each running job, so cancel raises the solver's flag, a per-job
+//!   deadline ends runaway solves, and progress is read live;
+//! - a ticker that renews each running job's lease and writes its progress to the store.
+//!
+//! Workers sleep on a condition variable and are woken by each submit (low submit-to-start
+//! latency), and poll every half second for work requeued by lease expiry.
+
+use std::collections::HashMap;
+use std::panic::AssertUnwindSafe;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant};
+
+use redres_api::{JobError, SubmitJob};
+use redres_model::{ModelError, SolveControl, StopReason};
+use uuid::Uuid;
+
+use crate::canon::{canonical_json, sha256_hex};
+use crate::error::ApiError;
+use crate::metrics::Metrics;
+use crate::store::{Claimed, JobStore, Outcome};
+
+/// Sizes and limits of the pool.
+#[derive(Debug, Clone)]
+pub struct PoolConfig {
+    /// Worker threads.
+    pub workers: usize,
+    /// Bound on jobs accepted and not finished.
+    pub capacity: usize,
+    /// Per-job solve time limit.
+    pub job_time_limit: Duration,
+    /// Worker lease on a running job.
+    pub lease: Duration,
+    /// Largest task of a job (samples); re-checked by the worker.
+    pub max_job_samples: usize,
+}
+
+struct Running {
+    ctl: Arc<SolveControl>,
+    worker: String,
+    requeue: AtomicBool,
+}
+
+struct Inner {
+    store: Arc<dyn JobStore>,
+    rt: tokio::runtime::Handle,
+    cfg: PoolConfig,
+    metrics: Arc<Metrics>,
+    outstanding: AtomicUsize,
+    running: Mutex<HashMap<Uuid, Arc<Running>>>,
+    wake: (Mutex<u64>, Condvar),
+    draining: AtomicBool,
+    alive: AtomicUsize,
+    instance: String,
+    threads: Mutex<Vec<std::thread::JoinHandle<()>>>,
+}
+
+/// Handle to the pool (cheap to clone).
+#[derive(Clone)]
+pub struct Pool {
+    inner: Arc<Inner>,
+}
+
+impl std::fmt::Debug for Pool {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Pool")
+            .field("workers", &self.inner.cfg.workers)
+            .field("capacity", &self.inner.cfg.capacity)
+            .field("outstanding", &self.outstanding())
+            .finish()
+    }
+}
+
+/// A reserved place in the bounded queue; given back on drop unless [`Reservation::commit`]ted
+/// (then the job holds it until it reaches a terminal state).
+pub struct Reservation {
+    pool: Option<Pool>,
+}
+
+impl Reservation {
+    /// The job was stored: its place is now released by [`Pool::finished`].
+    pub fn commit(mut self) {
+        self.pool = None;
+    }
+}
+
+impl Drop for Reservation {
+    fn drop(&mut self) {
+        if let Some(p) = self.pool.take() {
+            p.finished();
+        }
+    }
+}
+
+struct AliveGuard(Arc<Inner>);
+
+impl Drop for AliveGuard {
+    fn drop(&mut self) {
+        self.0.alive.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+impl Pool {
+    /// A pool over `store`; no threads yet (see [`Pool::start`]). `outstanding` = jobs already
+    /// accepted and not finished (after recovery).
+    pub fn new(
+        store: Arc<dyn JobStore>,
+        rt: tokio::runtime::Handle,
+        cfg: PoolConfig,
+        metrics: Arc<Metrics>,
+        outstanding: usize,
+    ) -> Pool {
+        Pool {
+            inner: Arc::new(Inner {
+                store,
+                rt,
+                cfg,
+                metrics,
+                outstanding: AtomicUsize::new(outstanding),
+                running: Mutex::new(HashMap::new()),
+                wake: (Mutex::new(0), Condvar::new()),
+                draining: AtomicBool::new(false),
+                alive: AtomicUsize::new(0),
+                instance: Uuid::new_v4().simple().to_string()[..12].to_string(),
+                threads: Mutex::new(Vec::new()),
+            }),
+        }
+    }
+
+    /// Start the worker threads and the lease ticker (call from within the runtime).
+    pub fn start(&self) {
+        let mut threads = self.inner.threads.lock().unwrap_or_else(|e| e.into_inner());
+        for i in 0..self.inner.cfg.workers {
+            let me = self.clone();
+            let name = format!("{}-w{i}", self.inner.instance);
+            self.inner.alive.fetch_add(1, Ordering::SeqCst);
+            let h = std::thread::Builder::new()
+                .name(format!("redres-worker-{i}"))
+                .spawn(move || {
+                    let _guard = AliveGuard(me.inner.clone());
+                    me.worker_loop(&name);
+                })
+                .expect("spawn worker thread");
+            threads.push(h);
+        }
+        let me = self.clone();
+        self.inner.rt.spawn(async move { me.ticker().await });
+    }
+
+    /// Capacity of the bounded queue.
+    pub fn capacity(&self) -> usize {
+        self.inner.cfg.capacity
+    }
+
+    /// Jobs accepted and not finished.
+    pub fn outstanding(&self) -> usize {
+        self.inner.outstanding.load(Ordering::SeqCst)
+    }
+
+    /// Worker threads configured.
+    pub fn workers(&self) -> usize {
+        self.inner.cfg.workers
+    }
+
+    /// Worker threads alive.
+    pub fn alive(&self) -> usize {
+        self.inner.alive.load(Ordering::SeqCst)
+    }
+
+    /// Jobs running on this process.
+    pub fn running_local(&self) -> usize {
+        self.inner.running.lock().map(|m| m.len()).unwrap_or(0)
+    }
+
+    /// Whether the pool is shutting down.
+    pub fn draining(&self) -> bool {
+        self.inner.draining.load(Ordering::SeqCst)
+    }
+
+    /// Reserve a place for a new job, or `None` when the queue is full.
+    pub fn try_reserve(&self) -> Option<Reservation> {
+        let cap = self.inner.cfg.capacity;
+        self.inner
+            .outstanding
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| {
+                (n < cap).then_some(n + 1)
+            })
+            .ok()
+            .map(|_| Reservation {
+                pool: Some(self.clone()),
+            })
+    }
+
+    /// A job reached a terminal state (or a reservation was given back).
+    pub fn finished(&self) {
+        let _ = self
+            .inner
+            .outstanding
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| n.checked_sub(1));
+    }
+
+    /// Wake a worker: there is a new job.
+    pub fn notify(&self) {
+        let (m, cv) = &self.inner.wake;
+        *m.lock().unwrap_or_else(|e| e.into_inner()) += 1;
+        cv.notify_one();
+    }
+
+    /// Live progress of a job running here.
+    pub fn progress(&self, id: Uuid) -> Option<f64> {
+        let m = self.inner.running.lock().ok()?;
+        m.get(&id).map(|r| r.ctl.progress())
+    }
+
+    /// Raise the cancel flag of a job running here.
+    pub fn cancel_local(&self, id: Uuid) {
+        if let Ok(m) = self.inner.running.lock() {
+            if let Some(r) = m.get(&id) {
+                r.ctl.cancel();
+            }
+        }
+    }
+
+    fn worker_loop(&self, name: &str) {
+        let inner = &self.inner;
+        let mut seen = 0u64;
+        while !inner.draining.load(Ordering::SeqCst) {
+            match inner
+                .rt
+                .block_on(inner.store.claim_next(name, inner.cfg.lease))
+            {
+                Ok(Some(job)) => {
+                    self.run_job(name, job);
+                    continue;
+                }
+                Ok(None) => {}
+                Err(e) => {
+                    tracing::warn!(worker = name, error = %e, "claim failed");
+                    std::thread::sleep(Duration::from_millis(500));
+                }
+            }
+            let (m, cv) = &inner.wake;
+            let g = m.lock().unwrap_or_else(|e| e.into_inner());
+            if *g == seen && !inner.draining.load(Ordering::SeqCst) {
+                let (g, _) = cv
+                    .wait_timeout(g, Duration::from_millis(500))
+                    .unwrap_or_else(|e| e.into_inner());
+                seen = *g;
+            } else {
+                seen = *g;
+            }
+        }
+    }
+
+    fn run_job(&self, worker: &str, job: Claimed) {
+        let inner = &self.inner;
+        let id = job.record.id;
+        let strategy = job.record.strategy.as_str();
+        let start = Instant::now();
+        let ctl = Arc::new(SolveControl::with_deadline(
+            start + inner.cfg.job_time_limit,
+        ));
+        let running = Arc::new(Running {
+            ctl: ctl.clone(),
+            worker: worker.to_string(),
+            requeue: AtomicBool::new(false),
+        });
+        inner
+            .running
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(id, running.clone());
+        tracing::info!(job = %id, strategy, attempt = job.record.attempts, "job started");
+        let max_samples = inner.cfg.max_job_samples;
+        let result =
+            std::panic::catch_unwind(AssertUnwindSafe(|| solve(&job.request, &ctl, max_samples)))
+                .unwrap_or_else(|_| Err(SolveFailure::Internal("the solver panicked".into())));
+        inner
+            .running
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .remove(&id);
+        let secs = start.elapsed().as_secs_f64();
+        let (outcome, label) = match result {
+            Ok(o) => (o, "succeeded"),
+            Err(SolveFailure::Stopped(StopReason::Cancelled))
+                if running.requeue.load(Ordering::SeqCst) =>
+            {
+                // shutdown: give the job back, a later start runs it again
+                let r = inner.rt.block_on(inner.store.release(id, worker));
+                tracing::info!(job = %id, released = ?r, "job requeued at shutdown");
+                inner.metrics.solve(strategy, "requeued", secs);
+                return;
+            }
+            Err(SolveFailure::Stopped(StopReason::Cancelled)) => (Outcome::Cancelled, "cancelled"),
+            Err(SolveFailure::Stopped(StopReason::Deadline)) => (
+                Outcome::Failed(JobError {
+                    code: "time_limit".into(),
+                    message: format!(
+                        "the solve exceeded the per-job time limit of {} s",
+                        inner.cfg.job_time_limit.as_secs_f64()
+                    ),
+                    field: None,
+                }),
+                "time_limit",
+            ),
+            Err(SolveFailure::Input(e)) => {
+                let p = e.problem();
+                (
+                    Outcome::Failed(JobError {
+                        code: p.code,
+                        message: p.detail.unwrap_or_default(),
+                        field: p.field,
+                    }),
+                    "failed",
+                )
+            }
+            Err(SolveFailure::Internal(m)) => {
+                tracing::error!(job = %id, error = %m, "job failed");
+                (
+                    Outcome::Failed(JobError {
+                        code: "internal".into(),
+                        message: "the solver failed on this job".into(),
+                        field: None,
+                    }),
+                    "failed",
+                )
+            }
+        };
+        inner.metrics.solve(strategy, label, secs);
+        // the store must get the result: retry a transient failure a few times
+        for attempt in 0..5 {
+            match inner
+                .rt
+                .block_on(inner.store.complete(id, worker, outcome.clone()))
+            {
+                Ok(true) => {
+                    self.finished();
+                    tracing::info!(job = %id, outcome = label, seconds = secs, "job finished");
+                    return;
+                }
+                Ok(false) => {
+                    tracing::info!(job = %id, "job result dropped: cancelled or lease lost");
+                    return;
+                }
+                Err(e) => {
+                    tracing::warn!(job = %id, error = %e, attempt, "storing the result failed");
+                    std::thread::sleep(Duration::from_millis(200 << attempt));
+                }
+            }
+        }
+    }
+
+    async fn ticker(&self) {
+        let period =
+            (self.inner.cfg.lease / 4).clamp(Duration::from_millis(100), Duration::from_secs(2));
+        let mut iv = tokio::time::interval(period);
+        loop {
+            iv.tick().await;
+            if self.inner.alive.load(Ordering::SeqCst) == 0 && self.draining() {
+                return;
+            }
+            let jobs: Vec<(Uuid, Arc<Running>)> = self
+                .inner
+                .running
+                .lock()
+                .map(|m| m.iter().map(|(k, v)| (*k, v.clone())).collect())
+                .unwrap_or_default();
+            for (id, r) in jobs {
+                match self
+                    .inner
+                    .store
+                    .renew(id, &r.worker, self.inner.cfg.lease, r.ctl.progress())
+                    .await
+                {
+                    Ok(true) => {}
+                    Ok(false) => r.ctl.cancel(), // cancelled elsewhere, or lease lost
+                    Err(e) => tracing::warn!(job = %id, error = %e, "lease renewal failed"),
+                }
+            }
+        }
+    }
+
+    /// Graceful stop: no new claims; running jobs may finish until `grace`, then they are
+    /// stopped and given back to the queue (their records stay, a restart runs them again).
+    pub async fn shutdown(&self, grace: Duration) {
+        self.inner.draining.store(true, Ordering::SeqCst);
+        self.inner.wake.1.notify_all();
+        let deadline = Instant::now() + grace;
+        while self.running_local() > 0 && Instant::now() < deadline {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        if let Ok(m) = self.inner.running.lock() {
+            for r in m.values() {
+                r.requeue.store(true, Ordering::SeqCst);
+                r.ctl.cancel();
+            }
+        }
+        let threads: Vec<_> = self
+            .inner
+            .threads
+            .lock()
+            .map(|mut t| t.drain(..).collect())
+            .unwrap_or_default();
+        let _ = tokio::task::spawn_blocking(move || {
+            for t in threads {
+                let _ = t.join();
+            }
+        })
+        .await;
+    }
+}
+
+/// Why a job's solve did not give a plan.
+#[derive(Debug)]
+pub enum SolveFailure {
+    /// Stopped by its control.
+    Stopped(StopReason),
+    /// The stored request is not valid (cannot happen for requests this service accepted).
+    Input(ApiError),
+    /// Anything else.
+    Internal(String),
+}
+
+/// Solve a stored request: parse, validate, plan, and serialize the plan canonically.
+pub fn solve(
+    request: &str,
+    ctl: &SolveControl,
+    max_samples: usize,
+) -> Result<Outcome, SolveFailure> {
+    let req: SubmitJob =
+        crate::error::parse_body(request.as_bytes()).map_err(SolveFailure::Input)?;
+    let inputs = crate::api::validate_inputs(req.robot, &req.task, req.settings, max_samples)
+        .map_err(SolveFailure::Input)?;
+    let plan = redres_model::plan(
+        &inputs.robot,
+        &inputs.task,
+        req.strategy,
+        &inputs.settings,
+        ctl,
+    )
+    .map_err(|e| match e {
+        ModelError::Stopped(r) => SolveFailure::Stopped(r),
+        other => SolveFailure::Input(ApiError::from_model("settings", other)),
+    })?;
+    let text = canonical_json(&plan).map_err(|e| SolveFailure::Internal(e.to_string()))?;
+    Ok(Outcome::Succeeded {
+        sha256: sha256_hex(text.as_bytes()),
+        feasible: plan.feasible,
+        plan: text,
+    })
+}
