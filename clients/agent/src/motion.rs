@@ -49,8 +49,8 @@ pub struct AxisMotion {
     pub node: u8,
     /// Start position (qc) for the pre-positioning profile move.
     pub start_counts: i32,
-    /// PVT records for samples 1..=N (each the end of a segment of `period_ms`), then a
-    /// final record with time 0.
+    /// PVT records for samples 0..=N: record 0 is the start point, each later record ends a
+    /// segment of `period_ms`; then a final record with time 0 (end of motion).
     pub records: Vec<PvtRecord>,
 }
 
@@ -140,9 +140,8 @@ pub fn prepare(cfg: &AgentConfig, plan: &Plan) -> Result<MotionPlan, Refusal> {
             }
             if k == 0 {
                 start_counts = c as i32;
-                continue;
             }
-            // In range by the checks above.
+            // In range by the checks above. Record 0 is the start point of the first segment.
             let r = PvtRecord::new(c as i32, rpm.round() as i32, period_ms as u8).map_err(|e| {
                 Refusal {
                     reason: format!("{inp}: {e}"),
@@ -200,9 +199,10 @@ mod tests {
         let m = prepare(&cfg, &plan).unwrap();
         assert_eq!(m.period_ms, 5);
         for a in &m.axes {
-            assert_eq!(a.records.len(), 261);
+            assert_eq!(a.records.len(), 262);
             assert_eq!(a.records.last().unwrap().time_ms, 0);
-            assert!(a.records[..260].iter().all(|r| r.time_ms == 5));
+            assert!(a.records[..261].iter().all(|r| r.time_ms == 5));
+            assert_eq!(a.records[0].position, a.start_counts);
         }
         let mut cfg2 = cfg.clone();
         cfg2.axes[4].position_max = 0.0; // ζ2 goes to -0.05: fine; start -0.01 fine

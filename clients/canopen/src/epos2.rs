@@ -35,9 +35,12 @@
 //!   clear" (0 = clear/disable, 1 = enable).
 //! - Current actual value at **0x6078** as int16 in mA (EPOS2 may prefer 0x2027 averaged).
 //! - Following error EMCY 0x8611 and heartbeat error 0x8130 are the generic CiA 402/301 codes.
-//! - Which record the first segment starts from: this implementation (agent and simulator
-//!   alike) treats every record as the *end point* of a segment whose duration it carries, the
-//!   first segment starting at the drive's position when bit 4 rises.
+//! - Which record the first segment starts from. The app note's FIFO figure (p. 8) shows an
+//!   interpolation segment between buffered reference points n-1 and n, and "at least two data
+//!   records" are needed while active; the issue says a record is the end point of a segment
+//!   and carries that segment's duration. Agent and simulator therefore treat the first record
+//!   after the start as the start point (the agent sends the plan's first sample, where the
+//!   axis was pre-positioned) and every later record as the end of a segment of its time.
 
 use crate::error::{Error, Result};
 

@@ -128,6 +128,8 @@ pub struct DriveState {
     uw_level: u16,
     ow_level: u16,
     ip_active: bool,
+    /// The first record after the start is the start point of the first segment.
+    need_start_point: bool,
     segment: Option<Segment>,
     /// Demand (position qc, velocity qc/ms, acceleration qc/ms²).
     demand: (f64, f64, f64),
@@ -193,6 +195,7 @@ impl DriveState {
             uw_level: 4,
             ow_level: 60,
             ip_active: false,
+            need_start_point: false,
             segment: None,
             demand: (position, 0.0, 0.0),
             ppm_target: None,
@@ -304,6 +307,7 @@ impl DriveState {
                 mode::INTERPOLATED_POSITION => {
                     if bit4 && !self.prev_bit4 && !self.ip_active {
                         self.ip_active = true;
+                        self.need_start_point = true;
                         self.segment = None;
                         self.demand.1 = 0.0;
                         self.demand.2 = 0.0;
@@ -930,6 +934,30 @@ impl Epos2Node {
     fn step_ipm(d: &mut DriveState) {
         let cpr = d.cpr();
         let mut remaining = 1.0f64;
+        if d.need_start_point {
+            // Segments run between buffered reference points n-1 and n (app note, figure 4):
+            // the first record is the start point; each later one ends a segment of its time.
+            match d.buffer.pop_front() {
+                Some(r) if r.time_ms == 0 => {
+                    d.ip_active = false;
+                    d.demand = (r.position as f64, 0.0, 0.0);
+                    return;
+                }
+                Some(r) => {
+                    d.demand = (
+                        r.position as f64,
+                        rpm_to_qc_per_ms(r.velocity as f64, cpr),
+                        0.0,
+                    );
+                    d.need_start_point = false;
+                }
+                None => {
+                    d.ipm_status |= ipm_status::UNDERFLOW_ERROR;
+                    d.raise(ecode::IPM_BUFFER_UNDERFLOW);
+                    return;
+                }
+            }
+        }
         loop {
             if d.segment.is_none() {
                 match d.buffer.pop_front() {

@@ -191,7 +191,8 @@ async fn pvt_interpolation_then_underflow_emcy() {
     ipm_ready(&m, 1).await;
     // 4 segments of 10 ms at 120 rpm (8.192 qc/ms = 81.92 qc per segment) after a start from
     // rest (within the 10 A current limit), then NO terminator → underflow.
-    let pts = [(82, 120), (164, 120), (246, 120), (328, 120)];
+    // The first record is the start point.
+    let pts = [(0, 0), (82, 120), (164, 120), (246, 120), (328, 120)];
     for (p, v) in pts {
         let r = PvtRecord::new(p, v, 10).unwrap();
         m.send(CanFrame::new(0x201, &r.encode()).unwrap())
@@ -202,7 +203,7 @@ async fn pvt_interpolation_then_underflow_emcy() {
         m.read_u16(1, obj::INTERPOLATION_DATA_CONFIG, 4)
             .await
             .unwrap(),
-        4
+        5
     );
     m.sdo_write(1, obj::CONTROLWORD, 0, &0x001Fu16.to_le_bytes())
         .await
@@ -249,7 +250,7 @@ async fn pvt_interpolation_then_underflow_emcy() {
 async fn time_zero_record_ends_motion_and_overflow_is_an_error() {
     let (_bus, rig, m, mut ev) = start(1);
     ipm_ready(&m, 1).await;
-    for (p, t) in [(50, 5), (50, 0)] {
+    for (p, t) in [(0, 5), (50, 5), (50, 0)] {
         let r = PvtRecord::new(p, 0, t).unwrap();
         m.send(CanFrame::new(0x201, &r.encode()).unwrap())
             .await
