@@ -848,16 +848,16 @@
     const unit = (x) => ({ unreachable: 'm', zeta_limit: 'm', current_peak: 'A', current_continuous: 'A' }[x.kind] || '');
     const rows = v.slice(0, 60).map((x) => h('tr', { 'data-kind': x.kind, title: x.message || '' },
       h('td', {}, h('span', { class: 'kind' }, x.kind)),
-      h('td', { class: 'num' }, x.sample ?? '—'),
+      compact ? null : h('td', { class: 'num' }, x.sample ?? '—'),
       h('td', { class: 'num' }, x.t != null ? fmt(x.t, 3) : '—'),
-      h('td', {}, x.input != null ? `${MOTOR_NAMES[x.input - 1] || 'input ' + x.input} motor` : x.chain != null ? `chain ${x.chain}` : '—'),
+      h('td', {}, x.input != null ? `${MOTOR_NAMES[x.input - 1] || 'input ' + x.input}${compact ? '' : ' motor'}` : x.chain != null ? `chain ${x.chain}` : '—'),
       h('td', { class: 'num' }, `${fmt(x.value, 4)} ${unit(x)}`),
       h('td', { class: 'num' }, `${fmt(x.limit, 4)} ${unit(x)}`),
       compact ? null : h('td', {}, x.message || '')));
     return h('div', {},
       h('p', { class: 'summary-line' }, Object.entries(byKind).map(([k, n]) => `${n} × ${k}`).join(' · ')),
-      h('table', { id: compact ? null : 'violations-table', 'data-testid': compact ? 'violations-table-compact' : 'violations-table', class: 'data' },
-        h('thead', {}, h('tr', {}, ['kind', 'sample', 't (s)', 'where', 'value', 'limit', compact ? null : 'message'].filter(Boolean).map((x) => h('th', {}, x)))),
+      h('table', { id: compact ? null : 'violations-table', 'data-testid': compact ? 'violations-table-compact' : 'violations-table', class: `data${compact ? ' compact' : ''}` },
+        h('thead', {}, h('tr', {}, ['kind', compact ? null : 'sample', 't (s)', 'where', 'value', 'limit', compact ? null : 'message'].filter(Boolean).map((x) => h('th', {}, x)))),
         h('tbody', {}, rows)),
       v.length > 60 ? h('p', { class: 'muted' }, `… and ${v.length - 60} more`) : null);
   }
@@ -1122,9 +1122,9 @@
     const link = (bd, tag) => h('a', { href: `#/jobs/${encodeURIComponent(bd.id)}` }, `${tag}: ${bd.plan.strategy} · ${shortId(bd.id)}`);
     content.replaceChildren(h('div', { id: 'compare-view', 'data-testid': 'compare-view' },
       h('div', { class: 'plan-head' }, h('h2', {}, 'Comparison'), h('div', { class: 'meta' }, link(A, 'A'), link(B, 'B'), h('span', { class: 'muted' }, 'plots of one kind share their axis scales'))),
-      h('div', { class: 'top-grid' },
+      h('div', { class: 'top-grid compare-top' },
         section('Summary', table),
-        section('Feasibility', h('div', { class: 'compare-row' },
+        section('Feasibility', h('div', { class: 'compare-feas' },
           h('div', {}, h('h4', {}, 'A'), feasibilityBadgeFor(A.plan, 'a'), violationsTable(A.plan, { compact: true })),
           h('div', {}, h('h4', {}, 'B'), feasibilityBadgeFor(B.plan, 'b'), violationsTable(B.plan, { compact: true }))))),
       section('Manipulators (same scale)', h('div', { class: 'compare-row' }, h('div', { class: 'drawing-box' }, h('h4', {}, link(A, 'A')), vA.el), h('div', { class: 'drawing-box' }, h('h4', {}, link(B, 'B')), vB.el)), controls),
