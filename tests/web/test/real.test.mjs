@@ -17,7 +17,7 @@ import { startUiProxy } from '../lib/ui-proxy.mjs';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
 const BIN = process.env.REDRES_BIN || path.resolve(here, '..', '..', '..', 'target', 'debug', 'redres');
-const TOKENS = { planner: 'p-token', approver: 'a-token', reader: 'r-token' };
+const TOKENS = { planner: 'p-token', approver: 'a-token', reader: 'r-token', agent: 'g-token' };
 const SOLVE_TIMEOUT_MS = Number(process.env.REDRES_WEB_SOLVE_TIMEOUT_MS || 600000);
 const skip = !fs.existsSync(BIN) && process.env.REDRES_WEB_ALLOW_NO_BIN === '1' ? `no binary at ${BIN}` : false;
 
@@ -155,6 +155,44 @@ test('approver: two-stage plan drawn, screenshot, approve by click', { skip }, a
   assert.deepEqual(errors.filter((e) => !/Failed to load resource/.test(e)), []);
   const foreign = browser.requests.filter((u) => !u.startsWith(pageBase) && !u.startsWith('data:'));
   assert.deepEqual(foreign, [], 'offline: nothing fetched from elsewhere');
+});
+
+test('an execution record (as the agent uploads it) is overlaid dashed on the prediction', { skip }, async () => {
+  const job = (await call('GET', `/v1/jobs/${jobs.twoStage}`, TOKENS.reader)).json;
+  assert.ok(job.approval, 'needs the approval of the previous test');
+  const lease = await call('POST', '/v1/agent/lease', TOKENS.agent, { rig: job.approval.rig });
+  assert.equal(lease.status, 200, JSON.stringify(lease.json));
+  assert.equal(lease.json.job_id, jobs.twoStage);
+  const plan = jobs.plan;
+  const samples = [];
+  for (let j = 0; j < 6; j++) {
+    const t = [], position = [], current = [];
+    for (let k = 0; k < plan.t.length; k += 2) {
+      const kl = Math.max(0, k - 2); // a measured trace lags a little and is noisy
+      t.push(plan.t[k]);
+      position.push((j < 3 ? plan.theta[kl][j] : plan.zeta[kl][j - 3]) + 1e-3 * Math.sin(30 * plan.t[k] + j));
+      current.push(plan.current[kl][j] + plan.current_rotor[kl][j] + 0.1 * Math.sin(50 * plan.t[k] + j));
+    }
+    samples.push({ input: j + 1, t, position, current });
+  }
+  const rec = await call('POST', `/v1/jobs/${jobs.twoStage}/executions`, TOKENS.agent, {
+    rig: job.approval.rig, plan_sha256: job.approval.plan_sha256, status: 'completed',
+    events: [{ t: 0, kind: 'started' }, { t: plan.t[plan.t.length - 1], kind: 'finished' }], samples,
+  });
+  assert.equal(rec.status, 201, JSON.stringify(rec.json));
+
+  const { page } = browser;
+  await login(page, pageBase, TOKENS.reader, `#/jobs/${jobs.twoStage}`);
+  await page.waitForSelector('[data-testid=plan-view][data-state=ready]', { timeout: 30000 });
+  assert.match(await page.textContent('#executions'), /completed on rig-1/);
+  for (const id of ['plot-zeta', 'plot-theta', 'plot-currents-revolute', 'plot-currents-prismatic']) {
+    const f = await plotFacts(page, id);
+    const measured = f.series.filter((x) => /measured/.test(x.kind));
+    assert.equal(measured.length, 3, `${id}: three measured traces`);
+    assert.ok(measured.every((x) => x.points >= samples[0].t.length * 0.95), `${id}: measured points`);
+    assert.ok(f.legend.includes('measured (dashed)'));
+  }
+  await (await page.$('[data-testid=plot-currents-prismatic]')).screenshot({ path: artifact('plot-currents-prismatic-measured.png') });
 });
 
 test('the non-redundant baseline is shown infeasible and cannot be approved', { skip }, async () => {
