@@ -145,7 +145,7 @@
     if (!state.token) { renderRole(); return; }
     // The service tells a token its role at GET /v1/whoami ({role} or {roles: [...]}); an older
     // service without it leaves the role unknown, and the Approve button then relies on the 403.
-    for (const path of ['/v1/whoami', '/v1/me']) {
+    for (const path of ['/v1/whoami']) {
       try {
         const me = await api(path);
         if (me && (me.role || me.roles)) {
