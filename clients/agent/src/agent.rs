@@ -139,10 +139,13 @@ impl<S: ServiceClient> Agent<S> {
         approved_sha: &str,
     ) -> std::result::Result<motion::MotionPlan, Box<ExecutionRecord>> {
         let actual = hash::plan_sha256(plan_json);
+        // The record names the approval it answers (the approved digest); a mismatch is
+        // described in the cause.
+        let approved = approved_sha.trim().to_ascii_lowercase();
         let refuse = |c: String| {
             Box::new(ExecutionRecord::refused(
                 &self.cfg.rig,
-                Some(actual.clone()),
+                Some(approved.clone()),
                 c,
             ))
         };
@@ -171,7 +174,7 @@ impl<S: ServiceClient> Agent<S> {
         let record = match self.service.fetch_plan(&job).await {
             Err(e) => ExecutionRecord::refused(
                 &self.cfg.rig,
-                None,
+                Some(lease.plan_sha256.clone()),
                 format!("could not fetch the plan: {e}"),
             ),
             Ok(plan_json) => match self.check(&plan_json, &lease.plan_sha256) {

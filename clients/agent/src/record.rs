@@ -3,8 +3,15 @@
 //! review page overlays on the plan's predictions. Times are seconds of bus time relative to
 //! the start of the plan's motion (negative before it); positions in input units (rad / m)
 //! and quad counts; currents in A.
+//!
+//! [`ExecutionRecord::to_report`] renders the wire form the service accepts (INTERFACE.md
+//! `POST /v1/jobs/{id}/executions`, mirrored from `redres-api`'s `ExecutionReport`:
+//! `{rig, plan_sha256, status, events: [{t, kind, message}], samples: [{input, t, position,
+//! current}]}` with unknown fields refused), folding cause, quick-stop timing and tracking
+//! errors into events.
 
 use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
 
 /// Outcome of a job on the rig.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -105,5 +112,94 @@ impl ExecutionRecord {
             drives: Vec::new(),
             quick_stop: None,
         }
+    }
+}
+
+/// Input number 1..=6 (θ1, θ2, θ3, ζ1, ζ2, ζ3) of an input name.
+fn input_number(name: &str) -> u8 {
+    match name {
+        "theta1" => 1,
+        "theta2" => 2,
+        "theta3" => 3,
+        "zeta1" => 4,
+        "zeta2" => 5,
+        "zeta3" => 6,
+        _ => 0,
+    }
+}
+
+impl ExecutionRecord {
+    /// The service's wire form. `status`: succeeded → `completed`; failed and refused →
+    /// `failed` (a refusal is a failure before motion; its first event has kind `refused`).
+    /// `plan_sha256` is the approved digest (the record's `plan_sha256`).
+    pub fn to_report(&self) -> Value {
+        let status = match self.status {
+            Outcome::Succeeded => "completed",
+            Outcome::Failed | Outcome::Refused => "failed",
+        };
+        let mut events: Vec<Value> = self
+            .events
+            .iter()
+            .map(|e| {
+                let message = match e.node {
+                    Some(n) => format!("node {n}: {}", e.detail),
+                    None => e.detail.clone(),
+                };
+                json!({"t": e.t, "kind": e.kind, "message": message})
+            })
+            .collect();
+        let t_end = self.events.last().map_or(0.0, |e| e.t);
+        if let Some(q) = &self.quick_stop {
+            events.push(json!({
+                "t": q.sent_at,
+                "kind": "quick_stop_timing",
+                "message": format!(
+                    "fault detected at {:.4} s, quick stop sent at {:.4} s ({:.1} ms), confirmed stopped: {:?}",
+                    q.detected_at, q.sent_at, q.latency_ms, q.confirmed
+                ),
+            }));
+        }
+        for d in &self.drives {
+            if !d.t.is_empty() {
+                events.push(json!({
+                    "t": t_end,
+                    "kind": "tracking",
+                    "message": format!(
+                        "node {} {}: max |measured - planned| = {:.3e} ({:.1} qc)",
+                        d.node, d.input, d.max_tracking_error, d.max_tracking_error_counts
+                    ),
+                }));
+            }
+        }
+        if let Some(c) = &self.cause {
+            events.push(json!({"t": t_end, "kind": "cause", "message": c}));
+        }
+        events.sort_by(|a, b| {
+            let (x, y) = (
+                a["t"].as_f64().unwrap_or(0.0),
+                b["t"].as_f64().unwrap_or(0.0),
+            );
+            x.total_cmp(&y)
+        });
+        let samples: Vec<Value> = self
+            .drives
+            .iter()
+            .filter(|d| input_number(&d.input) != 0)
+            .map(|d| {
+                json!({
+                    "input": input_number(&d.input),
+                    "t": d.t,
+                    "position": d.position,
+                    "current": d.current,
+                })
+            })
+            .collect();
+        json!({
+            "rig": self.rig,
+            "plan_sha256": self.plan_sha256.clone().unwrap_or_default(),
+            "status": status,
+            "events": events,
+            "samples": samples,
+        })
     }
 }

@@ -29,10 +29,24 @@ pub struct Lease {
 }
 
 impl Lease {
-    /// Reads a 200 lease answer `{job, plan_sha256, lease, ...}`: `job` may be the id or a job
+    /// Reads a 200 lease answer: `{job_id, plan_sha256, approval, ...}` (redres-api), or
+    /// `{job, plan_sha256, lease, ...}` where `job` may be the id or a job
     /// object `{id, approval: {plan_sha256}}`; `plan_sha256` may sit at the top level or in the
     /// job's approval.
     pub fn from_json(v: &Value) -> Result<Self> {
+        if let Some(id) = v.get("job_id").and_then(Value::as_str) {
+            // redres-api's Lease: {job_id, plan_sha256, approval, lease_expires_at, plan_url}.
+            let sha = v
+                .get("plan_sha256")
+                .or_else(|| v.get("approval").and_then(|a| a.get("plan_sha256")))
+                .and_then(Value::as_str)
+                .ok_or_else(|| Error::Service("lease without `plan_sha256`".into()))?;
+            return Ok(Self {
+                job_id: id.to_string(),
+                plan_sha256: sha.to_string(),
+                lease: v.clone(),
+            });
+        }
         let job = v
             .get("job")
             .ok_or_else(|| Error::Service("lease without `job`".into()))?;
@@ -149,7 +163,7 @@ impl ServiceClient for HttpService {
             .http
             .post(format!("{}/v1/jobs/{job}/executions", self.base))
             .bearer_auth(&self.token)
-            .json(record)
+            .json(&record.to_report())
             .send()
             .await
             .map_err(http_err)?;
@@ -263,6 +277,13 @@ mod tests {
             .unwrap();
         assert_eq!((b.job_id.as_str(), b.plan_sha256.as_str()), ("j2", "cd"));
         assert!(Lease::from_json(&json!({"job": 3})).is_err());
+        let c = Lease::from_json(&json!({"job_id": "0190-x", "plan_sha256": "ef",
+            "approval": {"rig": "r"}, "plan_url": "/v1/jobs/0190-x/plan"}))
+        .unwrap();
+        assert_eq!(
+            (c.job_id.as_str(), c.plan_sha256.as_str()),
+            ("0190-x", "ef")
+        );
         assert!(Lease::from_json(&json!({"job": "j"})).is_err());
     }
 }

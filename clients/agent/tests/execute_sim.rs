@@ -59,6 +59,21 @@ async fn plan_runs_on_the_simulated_rig_within_tolerance() {
         );
         assert_eq!(d.t.len(), d.current.len());
     }
+    // The wire form for the service: one sample series per input 1..=6, lengths matching.
+    let rep = rec.to_report();
+    assert_eq!(rep["status"], "completed");
+    let samples = rep["samples"].as_array().unwrap();
+    let mut inputs: Vec<u64> = samples
+        .iter()
+        .map(|s| s["input"].as_u64().unwrap())
+        .collect();
+    inputs.sort();
+    assert_eq!(inputs, [1, 2, 3, 4, 5, 6]);
+    for s in samples {
+        let n = s["t"].as_array().unwrap().len();
+        assert_eq!(s["position"].as_array().unwrap().len(), n);
+        assert_eq!(s["current"].as_array().unwrap().len(), n);
+    }
     // The simulated axes ended at the plan's final point.
     let rig = s.rig.lock().unwrap();
     for a in &m.axes {

@@ -54,7 +54,7 @@ async fn serve(listener: tokio::net::TcpListener, seen: Seen, lease_status: u16)
                 if lease_status == 204 {
                     (204, String::new())
                 } else {
-                    (200, r#"{"job":{"id":"j-7","status":"succeeded"},"plan_sha256":"abc","lease":{"expires_at":"x"}}"#.to_string())
+                    (200, r#"{"job_id":"j-7","plan_sha256":"abc","approval":{"plan_sha256":"abc","rig":"rig-1"},"lease_expires_at":"2026-12-15T02:00:00Z","plan_url":"/v1/jobs/j-7/plan"}"#.to_string())
                 }
             } else if line.starts_with("GET /v1/jobs/j-7/plan ") {
                 (200, r#"{"t":[0,0.005],"feasible":true}"#.to_string())
@@ -90,7 +90,7 @@ async fn lease_fetch_upload_follow_interface_md() {
     );
     let plan = svc.fetch_plan("j-7").await.unwrap();
     assert_eq!(plan["feasible"], true);
-    let rec = ExecutionRecord::refused("rig-1", None, "test".into());
+    let rec = ExecutionRecord::refused("rig-1", Some("abc".into()), "test".into());
     svc.upload_execution("j-7", &rec).await.unwrap();
     let e = svc.fetch_plan("nope").await.unwrap_err().to_string();
     assert!(e.contains("404"), "{e}");
@@ -104,8 +104,24 @@ async fn lease_fetch_upload_follow_interface_md() {
         .iter()
         .all(|(_, a, _)| a.eq_ignore_ascii_case("authorization: Bearer tok-123")));
     assert!(seen[2].0.starts_with("POST /v1/jobs/j-7/executions "));
+    // The body is redres-api's ExecutionReport: exactly these fields.
     let body: serde_json::Value = serde_json::from_str(&seen[2].2).unwrap();
-    assert_eq!(body["status"], "refused");
+    let mut keys: Vec<&str> = body
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    keys.sort();
+    assert_eq!(keys, ["events", "plan_sha256", "rig", "samples", "status"]);
+    assert_eq!(body["status"], "failed");
+    assert_eq!(body["plan_sha256"], "abc");
+    assert_eq!(body["events"][0]["kind"], "refused");
+    for e in body["events"].as_array().unwrap() {
+        let mut k: Vec<&str> = e.as_object().unwrap().keys().map(|k| k.as_str()).collect();
+        k.sort();
+        assert_eq!(k, ["kind", "message", "t"]);
+    }
 }
 
 #[tokio::test]
