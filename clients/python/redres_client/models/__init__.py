@@ -1,0 +1,97 @@
+"""Contains all the data models used in inputs/outputs"""
+
+from .accepted import Accepted
+from .actuator_spec import ActuatorSpec
+from .approval import Approval
+from .approval_request import ApprovalRequest
+from .carriage_samples import CarriageSamples
+from .carriage_spec import CarriageSpec
+from .chain_spec import ChainSpec
+from .current_check import CurrentCheck
+from .ddp_options import DdpOptions
+from .direct_global_options import DirectGlobalOptions
+from .drive_samples import DriveSamples
+from .evaluate_request import EvaluateRequest
+from .execution import Execution
+from .execution_event import ExecutionEvent
+from .execution_list import ExecutionList
+from .execution_report import ExecutionReport
+from .execution_status import ExecutionStatus
+from .health import Health
+from .health_checks import HealthChecks
+from .job import Job
+from .job_error import JobError
+from .job_list import JobList
+from .job_status import JobStatus
+from .lease import Lease
+from .lease_request import LeaseRequest
+from .link_spec import LinkSpec
+from .local_options import LocalOptions
+from .metric_summary import MetricSummary
+from .metric_traces import MetricTraces
+from .plan import Plan
+from .platform_spec import PlatformSpec
+from .problem import Problem
+from .quintic_carriage import QuinticCarriage
+from .robot_spec import RobotSpec
+from .settings import Settings
+from .solver_report import SolverReport
+from .solver_status import SolverStatus
+from .stage_report import StageReport
+from .strategy import Strategy
+from .submit_job import SubmitJob
+from .task_samples import TaskSamples
+from .task_spec import TaskSpec
+from .violation import Violation
+from .violation_kind import ViolationKind
+from .waypoint import Waypoint
+from .weights import Weights
+
+__all__ = (
+    "Accepted",
+    "ActuatorSpec",
+    "Approval",
+    "ApprovalRequest",
+    "CarriageSamples",
+    "CarriageSpec",
+    "ChainSpec",
+    "CurrentCheck",
+    "DdpOptions",
+    "DirectGlobalOptions",
+    "DriveSamples",
+    "EvaluateRequest",
+    "Execution",
+    "ExecutionEvent",
+    "ExecutionList",
+    "ExecutionReport",
+    "ExecutionStatus",
+    "Health",
+    "HealthChecks",
+    "Job",
+    "JobError",
+    "JobList",
+    "JobStatus",
+    "Lease",
+    "LeaseRequest",
+    "LinkSpec",
+    "LocalOptions",
+    "MetricSummary",
+    "MetricTraces",
+    "Plan",
+    "PlatformSpec",
+    "Problem",
+    "QuinticCarriage",
+    "RobotSpec",
+    "Settings",
+    "SolverReport",
+    "SolverStatus",
+    "StageReport",
+    "Strategy",
+    "SubmitJob",
+    "TaskSamples",
+    "TaskSpec",
+    "Violation",
+    "ViolationKind",
+    "Waypoint",
+    "Weights",
+)

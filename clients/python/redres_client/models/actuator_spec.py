@@ -1,0 +1,117 @@
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, Self, TypeVar, cast
+
+from attrs import define as _attrs_define
+
+from ..types import UNSET, Unset
+
+T = TypeVar("T", bound="ActuatorSpec")
+
+
+@_attrs_define
+class ActuatorSpec:
+    """One actuator (motor + gearhead, and for a carriage the ball screw).
+
+    Attributes:
+        gear_ratio (float): Gear ratio N (motor turns per output turn), > 0.
+        efficiency (float): Gearhead efficiency η in (0, 1].
+        torque_constant (float): Motor torque constant k_t (N·m/A), > 0.
+        current_continuous (float): Drive continuous current limit (A), > 0.
+        current_peak (float): Drive peak current limit (A), ≥ `current_continuous`.
+        screw_lead (float | None | Unset): Ball-screw lead K (m per turn), prismatic actuators only, > 0.
+        rotor_inertia (float | None | Unset): Rotor inertia (kg·m²), ≥ 0; absent = no rotor term.
+    """
+
+    gear_ratio: float
+    efficiency: float
+    torque_constant: float
+    current_continuous: float
+    current_peak: float
+    screw_lead: float | None | Unset = UNSET
+    rotor_inertia: float | None | Unset = UNSET
+
+    def to_dict(self) -> dict[str, Any]:
+        gear_ratio = self.gear_ratio
+
+        efficiency = self.efficiency
+
+        torque_constant = self.torque_constant
+
+        current_continuous = self.current_continuous
+
+        current_peak = self.current_peak
+
+        screw_lead: float | None | Unset
+        if isinstance(self.screw_lead, Unset):
+            screw_lead = UNSET
+        else:
+            screw_lead = self.screw_lead
+
+        rotor_inertia: float | None | Unset
+        if isinstance(self.rotor_inertia, Unset):
+            rotor_inertia = UNSET
+        else:
+            rotor_inertia = self.rotor_inertia
+
+        field_dict: dict[str, Any] = {}
+
+        field_dict.update(
+            {
+                "gear_ratio": gear_ratio,
+                "efficiency": efficiency,
+                "torque_constant": torque_constant,
+                "current_continuous": current_continuous,
+                "current_peak": current_peak,
+            }
+        )
+        if screw_lead is not UNSET:
+            field_dict["screw_lead"] = screw_lead
+        if rotor_inertia is not UNSET:
+            field_dict["rotor_inertia"] = rotor_inertia
+
+        return field_dict
+
+    @classmethod
+    def from_dict(cls, src_dict: Mapping[str, Any]) -> Self:
+        d = dict(src_dict)
+        gear_ratio = d.pop("gear_ratio")
+
+        efficiency = d.pop("efficiency")
+
+        torque_constant = d.pop("torque_constant")
+
+        current_continuous = d.pop("current_continuous")
+
+        current_peak = d.pop("current_peak")
+
+        def _parse_screw_lead(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        screw_lead = _parse_screw_lead(d.pop("screw_lead", UNSET))
+
+        def _parse_rotor_inertia(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        rotor_inertia = _parse_rotor_inertia(d.pop("rotor_inertia", UNSET))
+
+        actuator_spec = cls(
+            gear_ratio=gear_ratio,
+            efficiency=efficiency,
+            torque_constant=torque_constant,
+            current_continuous=current_continuous,
+            current_peak=current_peak,
+            screw_lead=screw_lead,
+            rotor_inertia=rotor_inertia,
+        )
+
+        return actuator_spec

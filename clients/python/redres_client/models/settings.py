@@ -1,0 +1,174 @@
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, Self, TypeVar
+
+from attrs import define as _attrs_define
+
+from ..models.current_check import CurrentCheck
+from ..types import UNSET, Unset
+
+if TYPE_CHECKING:
+    from ..models.ddp_options import DdpOptions
+    from ..models.direct_global_options import DirectGlobalOptions
+    from ..models.local_options import LocalOptions
+    from ..models.weights import Weights
+
+
+T = TypeVar("T", bound="Settings")
+
+
+@_attrs_define
+class Settings:
+    """All settings of a plan or an evaluation.
+
+    Attributes:
+        weights (Weights | Unset): Weights c1..c6 of the aggregated cost φ = Σ c_k φ_k.
+        c_h (float | Unset): Gain c_H of the local scheme (ζ̇ = c_H ∇φ_local), > 0. Default: 25.0.
+        c_r (float | Unset): Stage-2 tracking weight c_r, > 0. Default: 1.0.
+        c_a (float | Unset): Stage-2 acceleration weight c_a, ≥ 0. Default: 0.003.
+        max_condition (float | Unset): κ(A′) above which a sample counts as parallel-singular, > 1. Default: 1000.0.
+        min_serial_sine (float | Unset): |sin(βᵢ − θᵢ)| below which a sample counts as serial-singular, in [0, 1).
+            Default: 0.001.
+        current_check (CurrentCheck | Unset): Which currents are checked against the drives' limits.
+        direct_global (DirectGlobalOptions | Unset): Options of the direct global strategy (global search, then local
+            refinement).
+        local (LocalOptions | Unset): Options of the local (gradient projection) scheme, also stage 1 of `two_stage`.
+        ddp (DdpOptions | Unset): Options of stage 2 of `two_stage` (box-DDP).
+    """
+
+    weights: Weights | Unset = UNSET
+    c_h: float | Unset = 25.0
+    c_r: float | Unset = 1.0
+    c_a: float | Unset = 0.003
+    max_condition: float | Unset = 1000.0
+    min_serial_sine: float | Unset = 0.001
+    current_check: CurrentCheck | Unset = UNSET
+    direct_global: DirectGlobalOptions | Unset = UNSET
+    local: LocalOptions | Unset = UNSET
+    ddp: DdpOptions | Unset = UNSET
+
+    def to_dict(self) -> dict[str, Any]:
+        weights: dict[str, Any] | Unset = UNSET
+        if not isinstance(self.weights, Unset):
+            weights = self.weights.to_dict()
+
+        c_h = self.c_h
+
+        c_r = self.c_r
+
+        c_a = self.c_a
+
+        max_condition = self.max_condition
+
+        min_serial_sine = self.min_serial_sine
+
+        current_check: str | Unset = UNSET
+        if not isinstance(self.current_check, Unset):
+            current_check = self.current_check.value
+
+        direct_global: dict[str, Any] | Unset = UNSET
+        if not isinstance(self.direct_global, Unset):
+            direct_global = self.direct_global.to_dict()
+
+        local: dict[str, Any] | Unset = UNSET
+        if not isinstance(self.local, Unset):
+            local = self.local.to_dict()
+
+        ddp: dict[str, Any] | Unset = UNSET
+        if not isinstance(self.ddp, Unset):
+            ddp = self.ddp.to_dict()
+
+        field_dict: dict[str, Any] = {}
+
+        field_dict.update({})
+        if weights is not UNSET:
+            field_dict["weights"] = weights
+        if c_h is not UNSET:
+            field_dict["c_h"] = c_h
+        if c_r is not UNSET:
+            field_dict["c_r"] = c_r
+        if c_a is not UNSET:
+            field_dict["c_a"] = c_a
+        if max_condition is not UNSET:
+            field_dict["max_condition"] = max_condition
+        if min_serial_sine is not UNSET:
+            field_dict["min_serial_sine"] = min_serial_sine
+        if current_check is not UNSET:
+            field_dict["current_check"] = current_check
+        if direct_global is not UNSET:
+            field_dict["direct_global"] = direct_global
+        if local is not UNSET:
+            field_dict["local"] = local
+        if ddp is not UNSET:
+            field_dict["ddp"] = ddp
+
+        return field_dict
+
+    @classmethod
+    def from_dict(cls, src_dict: Mapping[str, Any]) -> Self:
+        from ..models.ddp_options import DdpOptions
+        from ..models.direct_global_options import DirectGlobalOptions
+        from ..models.local_options import LocalOptions
+        from ..models.weights import Weights
+
+        d = dict(src_dict)
+        _weights = d.pop("weights", UNSET)
+        weights: Weights | Unset
+        if isinstance(_weights, Unset):
+            weights = UNSET
+        else:
+            weights = Weights.from_dict(_weights)
+
+        c_h = d.pop("c_h", UNSET)
+
+        c_r = d.pop("c_r", UNSET)
+
+        c_a = d.pop("c_a", UNSET)
+
+        max_condition = d.pop("max_condition", UNSET)
+
+        min_serial_sine = d.pop("min_serial_sine", UNSET)
+
+        _current_check = d.pop("current_check", UNSET)
+        current_check: CurrentCheck | Unset
+        if isinstance(_current_check, Unset):
+            current_check = UNSET
+        else:
+            current_check = CurrentCheck(_current_check)
+
+        _direct_global = d.pop("direct_global", UNSET)
+        direct_global: DirectGlobalOptions | Unset
+        if isinstance(_direct_global, Unset):
+            direct_global = UNSET
+        else:
+            direct_global = DirectGlobalOptions.from_dict(_direct_global)
+
+        _local = d.pop("local", UNSET)
+        local: LocalOptions | Unset
+        if isinstance(_local, Unset):
+            local = UNSET
+        else:
+            local = LocalOptions.from_dict(_local)
+
+        _ddp = d.pop("ddp", UNSET)
+        ddp: DdpOptions | Unset
+        if isinstance(_ddp, Unset):
+            ddp = UNSET
+        else:
+            ddp = DdpOptions.from_dict(_ddp)
+
+        settings = cls(
+            weights=weights,
+            c_h=c_h,
+            c_r=c_r,
+            c_a=c_a,
+            max_condition=max_condition,
+            min_serial_sine=min_serial_sine,
+            current_check=current_check,
+            direct_global=direct_global,
+            local=local,
+            ddp=ddp,
+        )
+
+        return settings

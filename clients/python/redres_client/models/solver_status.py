@@ -1,0 +1,13 @@
+from enum import StrEnum
+
+
+class SolverStatus(StrEnum):
+    CONVERGED = "converged"
+    EVALUATED = "evaluated"
+    MAX_EVALUATIONS = "max_evaluations"
+    MAX_ITERATIONS = "max_iterations"
+    NO_FEASIBLE_POINT = "no_feasible_point"
+    STALLED = "stalled"
+
+    def __str__(self) -> str:
+        return str(self.value)

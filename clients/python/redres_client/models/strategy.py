@@ -1,0 +1,11 @@
+from enum import StrEnum
+
+
+class Strategy(StrEnum):
+    DIRECT_GLOBAL = "direct_global"
+    LOCAL = "local"
+    NON_REDUNDANT = "non_redundant"
+    TWO_STAGE = "two_stage"
+
+    def __str__(self) -> str:
+        return str(self.value)

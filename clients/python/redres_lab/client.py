@@ -1,0 +1,419 @@
+"""The lab helper: submit, wait (with a progress bar), fetch the plan as numpy arrays, evaluate,
+cancel, approve — over the generated client ``redres_client``, sync (:class:`Redres`) and async
+(:class:`AsyncRedres`).
+
+Requests are built and responses parsed by the generated endpoint modules
+(``redres_client.api...``), so paths, verbs, headers and response models follow the committed
+OpenAPI spec. Request documents (robot, task, settings, carriage) may be given as dicts, as paths
+of JSON files, or as generated models; they are sent as the JSON they are, so the service — which
+rejects unknown fields and names the offending field — stays the one judge of validity (the
+generated models' ``from_dict`` would silently drop a misspelt key). Every non-2xx answer raises
+:class:`~redres_lab.errors.RedresError` built from its problem+json body.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import time
+import uuid
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+from redres_client import AuthenticatedClient
+from redres_client.api.approval import approve_job as _approve_job
+from redres_client.api.jobs import cancel_job as _cancel_job
+from redres_client.api.jobs import get_job as _get_job
+from redres_client.api.jobs import get_plan as _get_plan
+from redres_client.api.jobs import list_jobs as _list_jobs
+from redres_client.api.jobs import submit_job as _submit_job
+from redres_client.api.plans import default_robot as _default_robot
+from redres_client.api.plans import evaluate as _evaluate
+from redres_client.models import Approval, Job, JobList, RobotSpec
+
+from .arrays import PlanArrays
+from .errors import JobCancelled, JobFailed, RedresError, WaitTimeout
+from .progress import make_bar
+
+Doc = Mapping[str, Any] | str | os.PathLike | Any
+
+TERMINAL = ("succeeded", "failed", "cancelled")
+STRATEGIES = ("non_redundant", "direct_global", "local", "two_stage")
+
+
+def load_doc(doc: Doc, what: str = "document") -> dict[str, Any]:
+    """A request document as a JSON dict: a mapping, a path of a JSON file, or a generated model."""
+    if doc is None:
+        raise ValueError(f"{what} is required")
+    if isinstance(doc, (str, os.PathLike)):
+        with open(doc, encoding="utf-8") as f:
+            return json.load(f)
+    if hasattr(doc, "to_dict"):
+        return doc.to_dict()
+    if isinstance(doc, Mapping):
+        return json.loads(json.dumps(doc))  # a plain, detached copy (and proof it is JSON)
+    raise TypeError(f"{what}: expected a mapping, a JSON file path or a redres_client model, got {type(doc)!r}")
+
+
+def repo_root(start: str | os.PathLike | None = None) -> Path | None:
+    """The redres repository containing ``start`` (default: this file), if any."""
+    p = Path(start or __file__).resolve()
+    for d in [p, *p.parents]:
+        if (d / "model" / "data" / "task.default.json").is_file():
+            return d
+    return None
+
+
+def default_task_path() -> Path:
+    """``model/data/task.default.json`` of the repository (``$REDRES_REPO`` or this checkout)."""
+    root = Path(os.environ["REDRES_REPO"]) if os.environ.get("REDRES_REPO") else repo_root()
+    if root is None:
+        raise FileNotFoundError("cannot find the redres repository: set REDRES_REPO")
+    return root / "model" / "data" / "task.default.json"
+
+
+class _Body:
+    """Adapter: the generated request builders call ``body.to_dict()``; this hands them the JSON."""
+
+    def __init__(self, d: dict[str, Any]):
+        self._d = d
+
+    def to_dict(self) -> dict[str, Any]:
+        return self._d
+
+
+def _submit_body(task: Doc, strategy: str, settings: Doc | None, robot: Doc | None) -> dict[str, Any]:
+    strategy = getattr(strategy, "value", strategy)
+    body: dict[str, Any] = {"task": load_doc(task, "task"), "strategy": strategy}
+    if settings is not None:
+        body["settings"] = load_doc(settings, "settings")
+    if robot is not None:
+        body["robot"] = load_doc(robot, "robot")
+    return body
+
+
+def _evaluate_body(task: Doc, carriage: Doc, settings: Doc | None, robot: Doc | None) -> dict[str, Any]:
+    body: dict[str, Any] = {"task": load_doc(task, "task"), "carriage": load_doc(carriage, "carriage")}
+    if settings is not None:
+        body["settings"] = load_doc(settings, "settings")
+    if robot is not None:
+        body["robot"] = load_doc(robot, "robot")
+    return body
+
+
+def _check(resp: httpx.Response) -> httpx.Response:
+    if resp.status_code >= 400:
+        raise RedresError.from_problem(resp.status_code, resp.content)
+    return resp
+
+
+def _parse(module, client, resp: httpx.Response):
+    """The generated model of a 2xx answer."""
+    return module._parse_response(client=client, response=resp)
+
+
+def _parse_optional(module, client, resp: httpx.Response):
+    """The generated model, or ``None`` if the answer does not fit it (the arrays still work)."""
+    try:
+        return module._parse_response(client=client, response=resp)
+    except (KeyError, TypeError, ValueError):
+        return None
+
+
+def _retry_after(resp: httpx.Response, default: float) -> float:
+    try:
+        return min(30.0, max(0.0, float(resp.headers.get("Retry-After", default))))
+    except ValueError:
+        return default
+
+
+def _job_outcome(job: Job, job_id: str, raise_on_failure: bool) -> Job:
+    status = getattr(job.status, "value", job.status)
+    if raise_on_failure and status == "failed":
+        err = job.error if job.error else None
+        code = getattr(err, "code", None) or "failed"
+        field = getattr(err, "field", None)
+        field = field if isinstance(field, str) else None
+        raise JobFailed(job_id, code, field, getattr(err, "message", None), job=job)
+    if raise_on_failure and status == "cancelled":
+        err = job.error if job.error else None
+        raise JobCancelled(job_id, getattr(err, "message", None), job=job)
+    return job
+
+
+class _Base:
+    def __init__(
+        self,
+        base_url: str,
+        token: str,
+        *,
+        timeout: float = 60.0,
+        retries: int = 5,
+        poll_interval: tuple[float, float] = (0.05, 1.0),
+    ) -> None:
+        self.base_url = base_url.rstrip("/")
+        self.client = AuthenticatedClient(
+            base_url=self.base_url,
+            token=token,
+            timeout=httpx.Timeout(timeout),
+            raise_on_unexpected_status=False,
+        )
+        self.retries = retries
+        self.poll_min, self.poll_max = poll_interval
+
+
+class Redres(_Base):
+    """Synchronous helper.
+
+    >>> r = Redres("http://127.0.0.1:8080", token="...")
+    >>> job_id = r.submit("model/data/task.default.json", "two_stage")
+    >>> r.wait(job_id)                 # progress bar on stderr; raises JobFailed / JobCancelled
+    >>> p = r.plan(job_id)             # PlanArrays: p.t, p.current, p.summary["max_current"], ...
+    """
+
+    def close(self) -> None:
+        self.client.get_httpx_client().close()
+
+    def __enter__(self) -> Redres:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    # -- transport ------------------------------------------------------------------------------
+    def _send(self, kwargs: dict[str, Any], *, retry_429: bool) -> httpx.Response:
+        http = self.client.get_httpx_client()
+        for attempt in range(self.retries + 1):
+            resp = http.request(**kwargs)
+            if resp.status_code in (429, 503) and retry_429 and attempt < self.retries:
+                time.sleep(_retry_after(resp, 0.5 * 2**attempt))
+                continue
+            return _check(resp)
+        raise AssertionError("unreachable")
+
+    # -- calls ----------------------------------------------------------------------------------
+    def submit(
+        self,
+        task: Doc,
+        strategy: str,
+        settings: Doc | None = None,
+        robot: Doc | None = None,
+        *,
+        idempotency_key: str | None = None,
+    ) -> str:
+        """Submit a planning job; returns its id. Retries a full queue (429) honouring Retry-After,
+        under one idempotency key so a retry never creates a second job."""
+        body = _Body(_submit_body(task, strategy, settings, robot))
+        key = idempotency_key or str(uuid.uuid4())
+        resp = self._send(_submit_job._get_kwargs(body=body, idempotency_key=key), retry_429=True)
+        return str(resp.json()["id"])
+
+    def job(self, job_id: str) -> Job:
+        """The job (typed model ``redres_client.models.Job``)."""
+        resp = self._send(_get_job._get_kwargs(str(job_id)), retry_429=True)
+        return _parse(_get_job, self.client, resp)
+
+    def jobs(self, limit: int = 50, status: str | None = None, cursor: str | None = None) -> JobList:
+        from redres_client.models import JobStatus
+        from redres_client.types import UNSET
+
+        kw = _list_jobs._get_kwargs(
+            limit=limit, cursor=cursor if cursor else UNSET, status=JobStatus(status) if status else UNSET
+        )
+        return _parse(_list_jobs, self.client, self._send(kw, retry_429=True))
+
+    def wait(
+        self,
+        job_id: str,
+        progress: bool = True,
+        timeout: float | None = 600.0,
+        *,
+        raise_on_failure: bool = True,
+    ) -> Job:
+        """Poll the job (backoff from 50 ms to 1 s) until it is terminal; return it.
+
+        Raises :class:`JobFailed` / :class:`JobCancelled` (unless ``raise_on_failure=False``) and
+        :class:`WaitTimeout` after ``timeout`` seconds (``None``: wait for ever).
+        """
+        bar = make_bar(progress, f"job {str(job_id)[:8]}")
+        t0 = time.monotonic()
+        delay = self.poll_min
+        try:
+            while True:
+                job = self.job(job_id)
+                status = getattr(job.status, "value", job.status)
+                bar.update(float(job.progress or 0.0), status)
+                if status in TERMINAL:
+                    return _job_outcome(job, str(job_id), raise_on_failure)
+                if timeout is not None and time.monotonic() - t0 > timeout:
+                    raise WaitTimeout(str(job_id), timeout, status)
+                time.sleep(delay)
+                delay = min(self.poll_max, delay * 1.5)
+        finally:
+            bar.close()
+
+    def plan(self, job_id: str) -> PlanArrays:
+        """The plan of a succeeded job as numpy arrays (409 ``conflict`` until it has succeeded)."""
+        resp = self._send(_get_plan._get_kwargs(str(job_id)), retry_429=True)
+        return PlanArrays.from_json(resp.json(), model=_parse_optional(_get_plan, self.client, resp))
+
+    def run(
+        self,
+        task: Doc,
+        strategy: str,
+        settings: Doc | None = None,
+        robot: Doc | None = None,
+        *,
+        progress: bool = True,
+        timeout: float | None = 600.0,
+    ) -> PlanArrays:
+        """submit + wait + plan."""
+        job_id = self.submit(task, strategy, settings, robot)
+        self.wait(job_id, progress=progress, timeout=timeout)
+        return self.plan(job_id)
+
+    def evaluate(
+        self, task: Doc, carriage: Doc, settings: Doc | None = None, robot: Doc | None = None
+    ) -> PlanArrays:
+        """The plan implied by a given carriage trajectory, computed at once."""
+        body = _Body(_evaluate_body(task, carriage, settings, robot))
+        resp = self._send(_evaluate._get_kwargs(body=body), retry_429=True)
+        return PlanArrays.from_json(resp.json(), model=_parse_optional(_evaluate, self.client, resp))
+
+    def cancel(self, job_id: str) -> Job:
+        """Cancel the job (a finished job is returned as it is)."""
+        resp = self._send(_cancel_job._get_kwargs(str(job_id)), retry_429=False)
+        return _parse(_cancel_job, self.client, resp)
+
+    def approve(self, job_id: str, rig: str) -> Approval:
+        """Approve a succeeded, feasible plan for ``rig`` (needs an approver token)."""
+        kw = _approve_job._get_kwargs(str(job_id), body=_Body({"rig": rig}))
+        resp = self._send(kw, retry_429=False)
+        return _parse(_approve_job, self.client, resp)
+
+    def default_robot(self) -> RobotSpec:
+        """The service's default robot (typed; ``.to_dict()`` for the JSON)."""
+        resp = self._send(_default_robot._get_kwargs(), retry_429=True)
+        return _parse(_default_robot, self.client, resp)
+
+    def ready(self) -> bool:
+        try:
+            return self.client.get_httpx_client().get("/readyz").status_code == 200
+        except httpx.HTTPError:
+            return False
+
+
+class AsyncRedres(_Base):
+    """Asynchronous helper: the same calls as :class:`Redres`, as coroutines.
+
+    >>> async with AsyncRedres(url, token) as r:
+    ...     ids = [await r.submit(task, s) for s in ("direct_global", "two_stage")]
+    ...     plans = await asyncio.gather(*(r.run_id(i) for i in ids))
+    """
+
+    async def aclose(self) -> None:
+        await self.client.get_async_httpx_client().aclose()
+
+    async def __aenter__(self) -> AsyncRedres:
+        return self
+
+    async def __aexit__(self, *exc) -> None:
+        await self.aclose()
+
+    async def _send(self, kwargs: dict[str, Any], *, retry_429: bool) -> httpx.Response:
+        http = self.client.get_async_httpx_client()
+        for attempt in range(self.retries + 1):
+            resp = await http.request(**kwargs)
+            if resp.status_code in (429, 503) and retry_429 and attempt < self.retries:
+                await asyncio.sleep(_retry_after(resp, 0.5 * 2**attempt))
+                continue
+            return _check(resp)
+        raise AssertionError("unreachable")
+
+    async def submit(
+        self,
+        task: Doc,
+        strategy: str,
+        settings: Doc | None = None,
+        robot: Doc | None = None,
+        *,
+        idempotency_key: str | None = None,
+    ) -> str:
+        body = _Body(_submit_body(task, strategy, settings, robot))
+        key = idempotency_key or str(uuid.uuid4())
+        resp = await self._send(_submit_job._get_kwargs(body=body, idempotency_key=key), retry_429=True)
+        return str(resp.json()["id"])
+
+    async def job(self, job_id: str) -> Job:
+        resp = await self._send(_get_job._get_kwargs(str(job_id)), retry_429=True)
+        return _parse(_get_job, self.client, resp)
+
+    async def wait(
+        self,
+        job_id: str,
+        progress: bool = True,
+        timeout: float | None = 600.0,
+        *,
+        raise_on_failure: bool = True,
+    ) -> Job:
+        bar = make_bar(progress, f"job {str(job_id)[:8]}")
+        t0 = time.monotonic()
+        delay = self.poll_min
+        try:
+            while True:
+                job = await self.job(job_id)
+                status = getattr(job.status, "value", job.status)
+                bar.update(float(job.progress or 0.0), status)
+                if status in TERMINAL:
+                    return _job_outcome(job, str(job_id), raise_on_failure)
+                if timeout is not None and time.monotonic() - t0 > timeout:
+                    raise WaitTimeout(str(job_id), timeout, status)
+                await asyncio.sleep(delay)
+                delay = min(self.poll_max, delay * 1.5)
+        finally:
+            bar.close()
+
+    async def plan(self, job_id: str) -> PlanArrays:
+        resp = await self._send(_get_plan._get_kwargs(str(job_id)), retry_429=True)
+        return PlanArrays.from_json(resp.json(), model=_parse_optional(_get_plan, self.client, resp))
+
+    async def run_id(self, job_id: str, *, progress: bool = False, timeout: float | None = 600.0) -> PlanArrays:
+        """wait + plan of an already submitted job."""
+        await self.wait(job_id, progress=progress, timeout=timeout)
+        return await self.plan(job_id)
+
+    async def run(
+        self,
+        task: Doc,
+        strategy: str,
+        settings: Doc | None = None,
+        robot: Doc | None = None,
+        *,
+        progress: bool = False,
+        timeout: float | None = 600.0,
+    ) -> PlanArrays:
+        job_id = await self.submit(task, strategy, settings, robot)
+        return await self.run_id(job_id, progress=progress, timeout=timeout)
+
+    async def evaluate(
+        self, task: Doc, carriage: Doc, settings: Doc | None = None, robot: Doc | None = None
+    ) -> PlanArrays:
+        body = _Body(_evaluate_body(task, carriage, settings, robot))
+        resp = await self._send(_evaluate._get_kwargs(body=body), retry_429=True)
+        return PlanArrays.from_json(resp.json(), model=_parse_optional(_evaluate, self.client, resp))
+
+    async def cancel(self, job_id: str) -> Job:
+        resp = await self._send(_cancel_job._get_kwargs(str(job_id)), retry_429=False)
+        return _parse(_cancel_job, self.client, resp)
+
+    async def approve(self, job_id: str, rig: str) -> Approval:
+        kw = _approve_job._get_kwargs(str(job_id), body=_Body({"rig": rig}))
+        return _parse(_approve_job, self.client, await self._send(kw, retry_429=False))
+
+    async def default_robot(self) -> RobotSpec:
+        resp = await self._send(_default_robot._get_kwargs(), retry_429=True)
+        return _parse(_default_robot, self.client, resp)
