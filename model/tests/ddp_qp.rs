@@ -135,10 +135,10 @@ fn sparse_llt(
     }
     let mut trips = Vec::new();
     for &i in free {
-        for d in 0..=2 {
+        for (d, &b) in band[i - 1].iter().enumerate() {
             let j = i + d;
             if j <= n && pos[j] != usize::MAX {
-                let v = band[i - 1][d] + if d == 0 { diag(i) } else { 0.0 };
+                let v = b + if d == 0 { diag(i) } else { 0.0 };
                 trips.push(Triplet::new(pos[i], pos[j], v));
                 if d > 0 {
                     trips.push(Triplet::new(pos[j], pos[i], v));
@@ -609,7 +609,7 @@ fn start_outside_the_box_is_clamped() {
 
 #[test]
 fn random_references_seeded() {
-    let mut rng = ChaCha8Rng::seed_from_u64(0x5eed_dd9);
+    let mut rng = ChaCha8Rng::seed_from_u64(0x05ee_ddd9);
     let mut worst = 0.0f64;
     let mut max_it = 0;
     for case in 0..40 {
