@@ -298,8 +298,14 @@ impl AgentConfig {
                     gear_ratio: 3.5,
                     screw_lead: p.then_some(0.01),
                     offset_counts: 0,
-                    position_min: if p { -0.25 } else { -std::f64::consts::PI },
-                    position_max: if p { 0.25 } else { std::f64::consts::PI },
+                    // θ: two output turns either way (the prototype's revolute range is not
+                    // documented; replace with the rig's cable/stop limits).
+                    position_min: if p {
+                        -0.25
+                    } else {
+                        -2.0 * std::f64::consts::TAU
+                    },
+                    position_max: if p { 0.25 } else { 2.0 * std::f64::consts::TAU },
                     velocity_max: if p { 0.5 } else { 6.0 },
                     acceleration_max: if p { 5.0 } else { 60.0 },
                     current_max: 10.0,

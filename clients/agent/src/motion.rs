@@ -65,10 +65,36 @@ pub struct MotionPlan {
     pub axes: Vec<AxisMotion>,
 }
 
-/// Checks `plan` against the rig limits in `cfg` and converts it. The first violation found
+/// Makes each angle column continuous by removing jumps of more than π (multiples of 2π).
+pub fn unwrap_angles(rows: &mut [[f64; 3]]) {
+    for j in 0..3 {
+        let mut offset = 0.0;
+        for k in 1..rows.len() {
+            let prev = rows[k - 1][j];
+            let mut cur = rows[k][j] + offset;
+            while cur - prev > std::f64::consts::PI {
+                cur -= TAU;
+                offset -= TAU;
+            }
+            while cur - prev < -std::f64::consts::PI {
+                cur += TAU;
+                offset += TAU;
+            }
+            rows[k][j] = cur;
+        }
+    }
+}
+
+/// Checks `plan` against the rig limits in `cfg` and converts it (revolute inputs unwrapped,
+/// positions checked for consistency with the velocities). The first violation found
 /// is the reason of the refusal.
 pub fn prepare(cfg: &AgentConfig, plan: &Plan) -> Result<MotionPlan, Refusal> {
     let refuse = |reason: String| Err(Refusal { reason });
+    // Revolute inputs are angles: a plan may wrap them by 2π between samples (seen on the
+    // service's two-stage plans). The motors need a continuous trajectory: unwrap.
+    let mut plan = plan.clone();
+    unwrap_angles(&mut plan.theta);
+    let plan = &plan;
     if !plan.feasible {
         return refuse("the plan is marked infeasible".into());
     }
@@ -140,6 +166,19 @@ pub fn prepare(cfg: &AgentConfig, plan: &Plan) -> Result<MotionPlan, Refusal> {
             }
             if k == 0 {
                 start_counts = c as i32;
+            } else {
+                // Positions must agree with the velocities (trapezoid rule over one sample).
+                let (q0, v0, _) = plan.sample(a.input, k - 1);
+                let gap = (q - q0 - 0.5 * (v0 + v) * dt).abs();
+                let tol = if a.input.is_prismatic() { 1e-4 } else { 1e-3 };
+                if gap > tol {
+                    return refuse(format!(
+                        "{inp} jumps between samples {} and {k} (t = {t} s): Δ = {} but the velocities imply {}",
+                        k - 1,
+                        q - q0,
+                        0.5 * (v0 + v) * dt
+                    ));
+                }
             }
             // In range by the checks above. Record 0 is the start point of the first segment.
             let r = PvtRecord::new(c as i32, rpm.round() as i32, period_ms as u8).map_err(|e| {
@@ -222,6 +261,17 @@ mod tests {
         let mut v = example_plan(261, 0.005);
         v["feasible"] = serde_json::json!(false);
         assert!(prepare(&cfg, &Plan::from_json(&v).unwrap()).is_err());
+        // A 2π wrap of θ is unwrapped (same motion), a real jump is refused.
+        let mut v = example_plan(261, 0.005);
+        for k in 100..261 {
+            let x = v["theta"][k][1].as_f64().unwrap();
+            v["theta"][k][1] = serde_json::json!(x - TAU);
+        }
+        let w = prepare(&cfg, &Plan::from_json(&v).unwrap()).unwrap();
+        assert_eq!(w.axes[1].records, m.axes[1].records);
+        v["zeta"][50][2] = serde_json::json!(0.2);
+        let r = prepare(&cfg, &Plan::from_json(&v).unwrap()).unwrap_err();
+        assert!(r.reason.contains("zeta3 jumps"), "{}", r.reason);
         let v = example_plan(11, 0.0025);
         assert!(prepare(&cfg, &Plan::from_json(&v).unwrap())
             .unwrap_err()

@@ -394,3 +394,39 @@ async fn service_outage_does_not_stop_the_plan_and_the_record_is_uploaded_later(
     assert_eq!(up[0].1.status, Outcome::Succeeded);
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+/// The service's own two-stage plan of the default task (fetched from `redres serve` on
+/// 2026-12-15, stored compact): its θ2 wraps by 2π mid-plan, which the agent unwraps.
+#[tokio::test(start_paused = true)]
+async fn the_services_default_two_stage_plan_runs_within_tolerance() {
+    let v: serde_json::Value =
+        serde_json::from_str(include_str!("data/two_stage_default_plan.json")).unwrap();
+    let cfg = AgentConfig::example();
+    let m = prepare(&cfg, &Plan::from_json(&v).unwrap()).unwrap();
+    let s = sim::start(Rig::six_axes());
+    let rec = engine::execute(s.agent_port.clone(), &cfg, &m, Some(plan_sha256(&v))).await;
+    assert_eq!(rec.status, Outcome::Succeeded, "cause: {:?}", rec.cause);
+    for d in &rec.drives {
+        println!(
+            "two-stage node {} {}: {} samples, max tracking error {:.3e} ({:.1} qc), max |I| {:.2} A",
+            d.node,
+            d.input,
+            d.t.len(),
+            d.max_tracking_error,
+            d.max_tracking_error_counts,
+            d.current.iter().fold(0.0f64, |a, b| a.max(b.abs()))
+        );
+        // Faster carriages (up to 0.2 m/s, 6 A) than the example plan: 40 qc = 28 µm on ζ.
+        let tol_qc = if d.input.starts_with("zeta") {
+            40.0
+        } else {
+            3.0
+        };
+        assert!(
+            d.max_tracking_error_counts <= tol_qc,
+            "{}: {} qc",
+            d.input,
+            d.max_tracking_error_counts
+        );
+    }
+}
