@@ -68,12 +68,16 @@ def repo_root(start: str | os.PathLike | None = None) -> Path | None:
     return None
 
 
-def default_task_path() -> Path:
-    """``model/data/task.default.json`` of the repository (``$REDRES_REPO`` or this checkout)."""
-    root = Path(os.environ["REDRES_REPO"]) if os.environ.get("REDRES_REPO") else repo_root()
-    if root is None:
-        raise FileNotFoundError("cannot find the redres repository: set REDRES_REPO")
-    return root / "model" / "data" / "task.default.json"
+def default_task_path(start: str | os.PathLike | None = None) -> Path:
+    """``model/data/task.default.json`` of the repository: ``$REDRES_REPO``, else the checkout that
+    contains ``start`` (e.g. a script's ``__file__``), the working directory, or this package."""
+    if os.environ.get("REDRES_REPO"):
+        return Path(os.environ["REDRES_REPO"]) / "model" / "data" / "task.default.json"
+    for where in (start, Path.cwd(), __file__):
+        root = repo_root(where) if where is not None else None
+        if root is not None:
+            return root / "model" / "data" / "task.default.json"
+    raise FileNotFoundError("cannot find the redres repository (model/data/task.default.json): set REDRES_REPO")
 
 
 class _Body:
