@@ -91,7 +91,7 @@ def main(argv=None) -> int:
 
     written = []
     for s, p in plans.items():
-        fig = plot_currents(p, robot, title=f"Predicted motor currents, {s} (default task)")
+        fig = plot_currents(p, robot, title=f"Predicted motor currents, {s} ({task.get('name', 'task')}, Δt = {task['sample_period']:g} s)")
         path = out / f"currents_{s}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
