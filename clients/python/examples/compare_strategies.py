@@ -14,7 +14,6 @@ run (CI uses them); without them the service's defaults apply.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 from pathlib import Path
