@@ -300,6 +300,7 @@ impl<'r> Evaluator<'r> {
         let mut serial_flagged = [false; 3];
         let mut parallel_flagged = false;
         let mut unreachable_flagged = [false; 3];
+        let mut last_angles: Option<([f64; 3], [f64; 3])> = None;
         let mut violations = Vec::new();
         for k in 0..n {
             let t = task.time(k);
@@ -394,8 +395,13 @@ impl<'r> Evaluator<'r> {
                 }
             }
             singular |= sample_singular;
-            p.theta[k] = [s.kin.chains[0].theta, s.kin.chains[1].theta, s.kin.chains[2].theta];
-            p.beta[k] = [s.kin.chains[0].beta, s.kin.chains[1].beta, s.kin.chains[2].beta];
+            // angles continuous along the task (unwrapped against the previous valid sample), so
+            // that a drive fed the plan never sees a 2π jump
+            for i in 0..3 {
+                p.theta[k][i] = unwrap(s.kin.chains[i].theta, last_angles.map(|a| a.0[i]));
+                p.beta[k][i] = unwrap(s.kin.chains[i].beta, last_angles.map(|a| a.1[i]));
+            }
+            last_angles = Some((p.theta[k], p.beta[k]));
             p.theta_dot[k] = s.rates.theta_dot;
             p.theta_ddot[k] = s.rates.theta_ddot;
             p.metrics.phi1[k] = s.phi[0];
@@ -503,6 +509,17 @@ impl<'r> Evaluator<'r> {
         p.feasible = violations.is_empty();
         p.violations = violations;
         p
+    }
+}
+
+/// `angle` shifted by a multiple of 2π to lie within π of `previous` (unchanged without one).
+fn unwrap(angle: f64, previous: Option<f64>) -> f64 {
+    match previous {
+        Some(p) => {
+            let tau = std::f64::consts::TAU;
+            angle + tau * ((p - angle) / tau).round()
+        }
+        None => angle,
     }
 }
 

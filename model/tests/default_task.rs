@@ -28,7 +28,22 @@ fn reevaluate(p: &Plan) -> Plan {
     evaluate(&robot, &task, &c, &Settings::default()).unwrap()
 }
 
+fn assert_continuous_angles(p: &Plan) {
+    // θ and β are unwrapped along the task: no sample-to-sample jump near 2π
+    for k in 1..p.t.len() {
+        for i in 0..3 {
+            let dt = (p.theta[k][i] - p.theta[k - 1][i]).abs();
+            let db = (p.beta[k][i] - p.beta[k - 1][i]).abs();
+            assert!(dt < 0.5 && db < 0.5, "angle jump at sample {k}, chain {i}: Δθ {dt}, Δβ {db}");
+            // and θ̇ agrees with the sampled θ (trapezoidal rule over one period)
+            let mid = 0.5 * (p.theta_dot[k][i] + p.theta_dot[k - 1][i]) * p.sample_period;
+            assert!((p.theta[k][i] - p.theta[k - 1][i] - mid).abs() < 1e-3, "θ̇ inconsistent with θ at {k}");
+        }
+    }
+}
+
 fn assert_reproduces(p: &Plan) {
+    assert_continuous_angles(p);
     let e = reevaluate(p);
     assert_eq!(e.feasible, p.feasible);
     assert!((e.cost - p.cost).abs() <= 1e-12 * p.cost.abs(), "cost {} vs re-evaluated {}", p.cost, e.cost);
