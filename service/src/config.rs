@@ -33,8 +33,9 @@ pub struct Config {
     pub data_dir: PathBuf,
     /// SQLite durability (`REDRES_SYNCHRONOUS` = normal | full).
     pub synchronous: Durability,
-    /// Solver worker threads; 0 = number of cores (`REDRES_WORKERS`).
-    pub workers: usize,
+    /// Solver worker threads; absent = number of cores; 0 = none, an API-only replica
+    /// (`REDRES_WORKERS`).
+    pub workers: Option<usize>,
     /// Bound on jobs accepted and not finished; beyond it submits get 429
     /// (`REDRES_QUEUE_CAPACITY`).
     pub queue_capacity: usize,
@@ -67,6 +68,43 @@ pub struct Config {
     /// Bearer tokens, as SHA-256 digests. `REDRES_TOKENS="role:token,..."` adds plain tokens
     /// (development and tests).
     pub tokens: Vec<TokenConfig>,
+    /// Which job store (`[store]`): embedded SQLite in `data_dir` (default) or a shared
+    /// PostgreSQL for several replicas.
+    pub store: StoreConfig,
+}
+
+/// Job store backend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StoreKind {
+    /// Embedded SQLite in `data_dir`.
+    #[default]
+    Sqlite,
+    /// Shared PostgreSQL at `store.url`.
+    Postgres,
+}
+
+/// `[store]`: `kind` (`REDRES_STORE` = sqlite | postgres), `url` (`REDRES_DATABASE_URL`, which
+/// alone selects postgres), `max_connections` (`REDRES_DATABASE_MAX_CONNECTIONS`).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StoreConfig {
+    /// Backend.
+    pub kind: StoreKind,
+    /// PostgreSQL URL (`postgres://user:password@host:5432/db`).
+    pub url: Option<String>,
+    /// PostgreSQL connections per replica.
+    pub max_connections: u32,
+}
+
+impl Default for StoreConfig {
+    fn default() -> Self {
+        StoreConfig {
+            kind: StoreKind::Sqlite,
+            url: None,
+            max_connections: 8,
+        }
+    }
 }
 
 impl Default for Config {
@@ -75,7 +113,7 @@ impl Default for Config {
             bind: "127.0.0.1:8080".into(),
             data_dir: PathBuf::from("./redres-data"),
             synchronous: Durability::Normal,
-            workers: 0,
+            workers: None,
             queue_capacity: 64,
             job_time_limit_s: 300.0,
             lease_s: 30.0,
@@ -90,6 +128,7 @@ impl Default for Config {
             shutdown_grace_s: 20.0,
             log_format: LogFormat::Text,
             tokens: Vec::new(),
+            store: StoreConfig::default(),
         }
     }
 }
@@ -149,6 +188,21 @@ impl Config {
                 }
             };
         }
+        if let Some(v) = env("REDRES_DATABASE_URL") {
+            self.store.url = Some(v);
+            self.store.kind = StoreKind::Postgres;
+        }
+        if let Some(v) = env("REDRES_STORE") {
+            self.store.kind = match v.as_str() {
+                "sqlite" => StoreKind::Sqlite,
+                "postgres" => StoreKind::Postgres,
+                _ => {
+                    return Err(format!(
+                        "REDRES_STORE: expected sqlite or postgres, got {v:?}"
+                    ))
+                }
+            };
+        }
         macro_rules! n {
             ($var:literal, $field:ident) => {
                 if let Some(v) = env($var) {
@@ -156,7 +210,9 @@ impl Config {
                 }
             };
         }
-        n!("REDRES_WORKERS", workers);
+        if let Some(v) = env("REDRES_WORKERS") {
+            self.workers = Some(num("REDRES_WORKERS", &v)?);
+        }
         n!("REDRES_QUEUE_CAPACITY", queue_capacity);
         n!("REDRES_JOB_TIME_LIMIT_S", job_time_limit_s);
         n!("REDRES_LEASE_S", lease_s);
@@ -169,6 +225,9 @@ impl Config {
         n!("REDRES_MAX_EVALUATE_SAMPLES", max_evaluate_samples);
         n!("REDRES_EVALUATE_CONCURRENCY", evaluate_concurrency);
         n!("REDRES_SHUTDOWN_GRACE_S", shutdown_grace_s);
+        if let Some(v) = env("REDRES_DATABASE_MAX_CONNECTIONS") {
+            self.store.max_connections = num("REDRES_DATABASE_MAX_CONNECTIONS", &v)?;
+        }
         if let Some(v) = env("REDRES_LOG_FORMAT") {
             self.log_format = match v.as_str() {
                 "text" => LogFormat::Text,
@@ -220,6 +279,12 @@ impl Config {
                 return Err(format!("{name}: must be > 0"));
             }
         }
+        if self.store.kind == StoreKind::Postgres && self.store.url.is_none() {
+            return Err(
+                "store.url (or REDRES_DATABASE_URL): required when store.kind = \"postgres\""
+                    .into(),
+            );
+        }
         for (i, t) in self.tokens.iter().enumerate() {
             if t.sha256.len() != 64 || !t.sha256.bytes().all(|b| b.is_ascii_hexdigit()) {
                 return Err(format!("tokens[{i}].sha256: must be 64 hex digits"));
@@ -230,11 +295,7 @@ impl Config {
 
     /// Worker threads to start.
     pub fn worker_count(&self) -> usize {
-        if self.workers == 0 {
-            cores()
-        } else {
-            self.workers
-        }
+        self.workers.unwrap_or_else(cores)
     }
 
     /// Evaluations at once.

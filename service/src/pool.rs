@@ -206,6 +206,23 @@ impl Pool {
             .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| n.checked_sub(1));
     }
 
+    /// For a store shared by several replicas: jobs accepted here finish elsewhere and the
+    /// reverse, so the local count would drift. Resynchronise it from the store's queued +
+    /// running count twice a second; the bound then applies to the shared queue.
+    pub fn track_shared_queue(&self) {
+        let me = self.clone();
+        self.inner.rt.spawn(async move {
+            let mut iv = tokio::time::interval(Duration::from_millis(500));
+            while !me.draining() {
+                iv.tick().await;
+                if let Ok(c) = me.inner.store.counts().await {
+                    let n = c[&redres_api::JobStatus::Queued] + c[&redres_api::JobStatus::Running];
+                    me.inner.outstanding.store(n as usize, Ordering::SeqCst);
+                }
+            }
+        });
+    }
+
     /// Wake a worker: there is a new job.
     pub fn notify(&self) {
         let (m, cv) = &self.inner.wake;

@@ -43,10 +43,11 @@ use utoipa_swagger_ui::SwaggerUi;
 use crate::api;
 use crate::auth::Tokens;
 use crate::cli::CliError;
-use crate::config::{Config, LogFormat};
+use crate::config::{Config, LogFormat, StoreKind};
 use crate::error::ApiError;
 use crate::metrics::Metrics;
 use crate::pool::{Pool, PoolConfig};
+use crate::store::postgres::PostgresStore;
 use crate::store::sqlite::SqliteStore;
 use crate::store::JobStore;
 use crate::web;
@@ -124,12 +125,28 @@ impl AppState {
         })
     }
 
-    /// Open the SQLite store in the configured data dir and [`start`](Self::start).
+    /// Open the configured store (SQLite in the data dir, or PostgreSQL) and
+    /// [`start`](Self::start).
     pub async fn open(config: Config) -> Result<AppState, String> {
-        let store = SqliteStore::open(&config.data_dir, config.synchronous)
-            .await
-            .map_err(|e| e.to_string())?;
-        Self::start(config, Arc::new(store)).await
+        let store: Arc<dyn JobStore> = match (config.store.kind, &config.store.url) {
+            (StoreKind::Postgres, Some(url)) => Arc::new(
+                PostgresStore::connect(url, config.store.max_connections)
+                    .await
+                    .map_err(|e| e.to_string())?,
+            ),
+            _ => Arc::new(
+                SqliteStore::open(&config.data_dir, config.synchronous)
+                    .await
+                    .map_err(|e| e.to_string())?,
+            ),
+        };
+        let shared = config.store.kind == StoreKind::Postgres;
+        let state = Self::start(config, store).await?;
+        if shared {
+            // other replicas finish jobs accepted here: the bound is the shared queue's depth
+            state.pool.track_shared_queue();
+        }
+        Ok(state)
     }
 }
 

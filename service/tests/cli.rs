@@ -212,7 +212,7 @@ fn check_role(role: &str) {
         let f = d.json(&format!("{role}_{name}.json"), &doc);
         assert_bad(&run_role(role, &f), &f, field);
     }
-    let malformed = d.write(&format!("{role}_malformed.json"), "{\"a\": [1, 2,");
+    let malformed = d.write(&format!("{role}_malformed.json"), "{ , \"x\": ");
     let out = run_role(role, &malformed);
     assert_bad(&out, &malformed, None);
     assert!(String::from_utf8_lossy(&out.stderr).contains("malformed JSON"));

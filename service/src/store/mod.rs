@@ -11,6 +11,7 @@
 //! The embedded backend is SQLite ([`sqlite::SqliteStore`]); a PostgreSQL backend implements the
 //! same trait (claim with `FOR UPDATE SKIP LOCKED`, the same lease columns).
 
+pub mod postgres;
 pub mod sqlite;
 
 use std::collections::BTreeMap;

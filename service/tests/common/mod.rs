@@ -43,7 +43,7 @@ pub fn tokens_env() -> String {
 /// A test configuration: every role's token, `workers` solver threads.
 pub fn config(workers: usize) -> Config {
     let mut c = Config::default();
-    c.workers = workers;
+    c.workers = Some(workers);
     let env = tokens_env();
     c.apply_env(|k| (k == "REDRES_TOKENS").then(|| env.clone()))
         .unwrap();
