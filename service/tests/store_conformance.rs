@@ -420,19 +420,19 @@ async fn succeeded(s: &Store, feasible: bool) -> Uuid {
 /// Only succeeded feasible plans with the right digest are approved, once.
 async fn approval_rules(s: Store) {
     let sha = "ab".repeat(32);
+    let infeasible = succeeded(&s, false).await;
+    let ok = succeeded(&s, true).await;
     let queued = add(&s).await;
     match s.approve(queued, approval("rig-1", &sha)).await.unwrap() {
         ApproveOutcome::NotApprovable(r) => assert_eq!(r.status, JobStatus::Queued),
         other => panic!("{other:?}"),
     }
-    let infeasible = succeeded(&s, false).await;
     assert!(matches!(
         s.approve(infeasible, approval("rig-1", &sha))
             .await
             .unwrap(),
         ApproveOutcome::NotApprovable(_)
     ));
-    let ok = succeeded(&s, true).await;
     assert!(matches!(
         s.approve(ok, approval("rig-1", &"cd".repeat(32)))
             .await
