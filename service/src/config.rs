@@ -188,7 +188,7 @@ impl Config {
                 }
             };
         }
-        if let Some(v) = env("REDRES_DATABASE_URL") {
+        if let Some(v) = env("REDRES_DATABASE_URL").filter(|v| !v.is_empty()) {
             self.store.url = Some(v);
             self.store.kind = StoreKind::Postgres;
         }

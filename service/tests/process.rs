@@ -98,7 +98,7 @@ async fn wait_all_terminal(c: &reqwest::Client, base: &str, ids: &[String]) -> V
 fn heavy() -> Value {
     // a few hundred milliseconds to seconds of solving each
     json!({"task": default_task(), "strategy": "direct_global",
-        "settings": {"direct_global": {"max_evaluations": 3000, "coarse_stride": 1}}})
+        "settings": {"direct_global": {"max_evaluations": 400}}})
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
