@@ -11,7 +11,7 @@ use redres_model::settings::DdpOptions;
 
 const DURATION: f64 = 1.3;
 
-/// Carriage `i`'s reference: a swing past the upper bound (amplitude 0.35 m against ±0.25 m),
+/// Carriage `i`'s reference: a swing past both bounds (peaks near ±0.35 m against ±0.25 m),
 /// different per carriage, plus ripple.
 fn reference(n1: usize, i: usize) -> Vec<f64> {
     (0..n1)
@@ -19,7 +19,7 @@ fn reference(n1: usize, i: usize) -> Vec<f64> {
             let s = k as f64 / (n1 - 1) as f64;
             let t = s * DURATION;
             let phase = i as f64 * 0.7;
-            0.05 + 0.35
+            0.05 + 0.9
                 * (std::f64::consts::PI * s).sin().powi(2)
                 * (1.0 - 2.0 * s)
                 * (1.0 + 0.2 * phase)

@@ -30,7 +30,13 @@ fn evaluation(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("cost_only", n), &n, |b, _| {
             let ev = Evaluator::new(&robot, task.len(), true);
             b.iter(|| {
-                black_box(ev.cost(&task, &settings, 1, |k| (carriage.zeta[k], carriage.zeta_dot[k], carriage.zeta_ddot[k])))
+                black_box(ev.cost(&task, &settings, 1, |k| {
+                    (
+                        carriage.zeta[k],
+                        carriage.zeta_dot[k],
+                        carriage.zeta_ddot[k],
+                    )
+                }))
             })
         });
     }

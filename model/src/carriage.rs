@@ -121,22 +121,42 @@ impl Carriage {
     /// carriage document (`samples.zeta[3][1]`).
     pub fn from_spec(spec: &CarriageSpec, task: &Task) -> Result<Carriage> {
         match (&spec.quintic, &spec.samples) {
-            (Some(_), Some(_)) => Err(ModelError::invalid("samples", "present", "give either quintic or samples, not both")),
-            (None, None) => Err(ModelError::invalid("quintic", "missing", "a carriage trajectory needs quintic or samples")),
+            (Some(_), Some(_)) => Err(ModelError::invalid(
+                "samples",
+                "present",
+                "give either quintic or samples, not both",
+            )),
+            (None, None) => Err(ModelError::invalid(
+                "quintic",
+                "missing",
+                "a carriage trajectory needs quintic or samples",
+            )),
             (Some(q), None) => {
                 for i in 0..3 {
                     if !q.initial[i].is_finite() {
-                        return Err(ModelError::invalid(format!("quintic.initial[{i}]"), q.initial[i], "must be a finite number"));
+                        return Err(ModelError::invalid(
+                            format!("quintic.initial[{i}]"),
+                            q.initial[i],
+                            "must be a finite number",
+                        ));
                     }
                     if !q.final_[i].is_finite() {
-                        return Err(ModelError::invalid(format!("quintic.final[{i}]"), q.final_[i], "must be a finite number"));
+                        return Err(ModelError::invalid(
+                            format!("quintic.final[{i}]"),
+                            q.final_[i],
+                            "must be a finite number",
+                        ));
                     }
                 }
                 Ok(Carriage::quintic(task, q.initial, q.final_))
             }
             (None, Some(s)) => {
                 let n = task.len();
-                for (field, rows) in [("samples.zeta", &s.zeta), ("samples.zeta_dot", &s.zeta_dot), ("samples.zeta_ddot", &s.zeta_ddot)] {
+                for (field, rows) in [
+                    ("samples.zeta", &s.zeta),
+                    ("samples.zeta_dot", &s.zeta_dot),
+                    ("samples.zeta_ddot", &s.zeta_ddot),
+                ] {
                     if rows.len() != n {
                         return Err(ModelError::invalid(
                             field,
@@ -147,7 +167,11 @@ impl Carriage {
                     for (k, r) in rows.iter().enumerate() {
                         for (j, v) in r.iter().enumerate() {
                             if !v.is_finite() {
-                                return Err(ModelError::invalid(format!("{field}[{k}][{j}]"), v, "must be a finite number"));
+                                return Err(ModelError::invalid(
+                                    format!("{field}[{k}][{j}]"),
+                                    v,
+                                    "must be a finite number",
+                                ));
                             }
                         }
                     }

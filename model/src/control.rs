@@ -61,7 +61,11 @@ impl SolveControl {
 
     /// Record progress in [0, 1] (clamped; monotone callers are expected but not enforced).
     pub fn set_progress(&self, p: f64) {
-        let p = if p.is_finite() { p.clamp(0.0, 1.0) } else { 0.0 };
+        let p = if p.is_finite() {
+            p.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         self.progress_bits.store(p.to_bits(), Ordering::Relaxed);
     }
 

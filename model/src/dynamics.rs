@@ -27,7 +27,17 @@ pub struct Dynamics {
 pub fn body_inertia(mass: f64, s: f64, inertia_pivot: f64, phi: f64) -> Matrix3<f64> {
     let (sn, cs) = phi.sin_cos();
     let ms = mass * s;
-    Matrix3::new(mass, 0.0, -ms * sn, 0.0, mass, ms * cs, -ms * sn, ms * cs, inertia_pivot)
+    Matrix3::new(
+        mass,
+        0.0,
+        -ms * sn,
+        0.0,
+        mass,
+        ms * cs,
+        -ms * sn,
+        ms * cs,
+        inertia_pivot,
+    )
 }
 
 /// Inertial wrench at the pivot: w = Z·[a_p, ω̇] + N·[v_p, ω].
@@ -98,7 +108,12 @@ pub fn inverse_dynamics(
         tau[3 + i] += ch.carriage_mass * zeta_ddot[i];
         // link 1: pivot A, angle θ
         let a_acc = g * zeta_ddot[i];
-        let z1 = body_inertia(ch.link1.mass, ch.link1.com, ch.link1.inertia_pivot, cp.theta);
+        let z1 = body_inertia(
+            ch.link1.mass,
+            ch.link1.com,
+            ch.link1.inertia_pivot,
+            cp.theta,
+        );
         m += maps.link1.transpose() * z1 * maps.link1;
         let w1 = body_wrench(
             &ch.link1,
@@ -109,7 +124,8 @@ pub fn inverse_dynamics(
         tau += maps.link1.transpose() * w1;
         // link 2: pivot B, angle β
         let td = r.theta_dot[i];
-        let b_acc = a_acc + up(cp.theta) * (ch.l2 * r.theta_ddot[i]) - u(cp.theta) * (ch.l2 * td * td);
+        let b_acc =
+            a_acc + up(cp.theta) * (ch.l2 * r.theta_ddot[i]) - u(cp.theta) * (ch.l2 * td * td);
         let z2 = body_inertia(ch.link2.mass, ch.link2.com, ch.link2.inertia_pivot, cp.beta);
         m += maps.link2.transpose() * z2 * maps.link2;
         let w2 = body_wrench(
@@ -120,14 +136,24 @@ pub fn inverse_dynamics(
         );
         tau += maps.link2.transpose() * w2;
     }
-    let ze = Matrix3::from_diagonal(&Vector3::new(robot.platform_mass, robot.platform_mass, robot.platform_inertia));
+    let ze = Matrix3::from_diagonal(&Vector3::new(
+        robot.platform_mass,
+        robot.platform_mass,
+        robot.platform_inertia,
+    ));
     m += j.transpose() * ze * j;
     tau += j.transpose() * (ze * Vector3::new(pose_ddot[0], pose_ddot[1], pose_ddot[2]));
     Dynamics { m, tau_g: tau }
 }
 
 /// Kinetic energy E = ½ Σ [v_p, ω]ᵀ Z [v_p, ω] from the bodies' twists (J).
-pub fn kinetic_energy(robot: &Robot, k: &Kinematics, r: &Rates, pose_dot: &[f64; 3], zeta_dot: &[f64; 3]) -> f64 {
+pub fn kinetic_energy(
+    robot: &Robot,
+    k: &Kinematics,
+    r: &Rates,
+    pose_dot: &[f64; 3],
+    zeta_dot: &[f64; 3],
+) -> f64 {
     let mut e = 0.0;
     for i in 0..3 {
         let ch = &robot.chains[i];
@@ -135,10 +161,21 @@ pub fn kinetic_energy(robot: &Robot, k: &Kinematics, r: &Rates, pose_dot: &[f64;
         let va = ch.guide_dir * zeta_dot[i];
         e += 0.5 * ch.carriage_mass * va.norm_squared();
         let t1 = Vector3::new(va.x, va.y, r.theta_dot[i]);
-        e += 0.5 * t1.dot(&(body_inertia(ch.link1.mass, ch.link1.com, ch.link1.inertia_pivot, cp.theta) * t1));
+        e += 0.5
+            * t1.dot(
+                &(body_inertia(
+                    ch.link1.mass,
+                    ch.link1.com,
+                    ch.link1.inertia_pivot,
+                    cp.theta,
+                ) * t1),
+            );
         let vb = va + up(cp.theta) * (ch.l2 * r.theta_dot[i]);
         let t2 = Vector3::new(vb.x, vb.y, r.beta_dot[i]);
-        e += 0.5 * t2.dot(&(body_inertia(ch.link2.mass, ch.link2.com, ch.link2.inertia_pivot, cp.beta) * t2));
+        e += 0.5
+            * t2.dot(
+                &(body_inertia(ch.link2.mass, ch.link2.com, ch.link2.inertia_pivot, cp.beta) * t2),
+            );
     }
     e += 0.5 * robot.platform_mass * (pose_dot[0] * pose_dot[0] + pose_dot[1] * pose_dot[1]);
     e += 0.5 * robot.platform_inertia * pose_dot[2] * pose_dot[2];
@@ -158,14 +195,23 @@ pub fn actuator_torques(robot: &Robot, tau_g: &Vector6<f64>) -> [f64; 6] {
 
 /// Predicted currents (A): (mechanism part τ/(N·η·k_t), rotor part J_rotor·N·q̈/k_t).
 #[inline]
-pub fn currents(robot: &Robot, tau: &[f64; 6], theta_ddot: &[f64; 3], zeta_ddot: &[f64; 3]) -> ([f64; 6], [f64; 6]) {
+pub fn currents(
+    robot: &Robot,
+    tau: &[f64; 6],
+    theta_ddot: &[f64; 3],
+    zeta_ddot: &[f64; 3],
+) -> ([f64; 6], [f64; 6]) {
     let mut mech = [0.0; 6];
     let mut rotor = [0.0; 6];
     for i in 0..3 {
         let ch = &robot.chains[i];
-        for (slot, act, qdd) in [(i, &ch.revolute, theta_ddot[i]), (3 + i, &ch.prismatic, zeta_ddot[i])] {
+        for (slot, act, qdd) in [
+            (i, &ch.revolute, theta_ddot[i]),
+            (3 + i, &ch.prismatic, zeta_ddot[i]),
+        ] {
             mech[slot] = tau[slot] / (act.gear_ratio * act.efficiency * act.torque_constant);
-            rotor[slot] = act.rotor_inertia * act.gear_ratio * (act.to_rotor * qdd) / act.torque_constant;
+            rotor[slot] =
+                act.rotor_inertia * act.gear_ratio * (act.to_rotor * qdd) / act.torque_constant;
         }
     }
     (mech, rotor)

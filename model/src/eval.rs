@@ -181,7 +181,10 @@ impl<'r> Evaluator<'r> {
     }
 
     fn serial_ok(&self, s: &Sample, settings: &Settings) -> bool {
-        s.kin.chains.iter().all(|c| c.sin_bt.abs() >= settings.min_serial_sine)
+        s.kin
+            .chains
+            .iter()
+            .all(|c| c.sin_bt.abs() >= settings.min_serial_sine)
     }
 
     fn sign_change(signs: &Signs, s: &Sample) -> (bool, [bool; 3]) {
@@ -213,17 +216,32 @@ impl<'r> Evaluator<'r> {
         let mut k = 0;
         loop {
             let (z, zd, zdd) = zeta_at(k);
-            let s = match self.sample(&task.pose[k], &task.pose_dot[k], &task.pose_ddot[k], &z, &zd, &zdd) {
+            let s = match self.sample(
+                &task.pose[k],
+                &task.pose_dot[k],
+                &task.pose_ddot[k],
+                &z,
+                &zd,
+                &zdd,
+            ) {
                 Ok(s) => s,
                 Err(_) => return f64::NEG_INFINITY,
             };
             let (par, ser) = Self::sign_change(&signs, &s);
-            if par || ser.iter().any(|x| *x) || s.cond_a > settings.max_condition || !self.serial_ok(&s, settings) {
+            if par
+                || ser.iter().any(|x| *x)
+                || s.cond_a > settings.max_condition
+                || !self.serial_ok(&s, settings)
+            {
                 return f64::NEG_INFINITY;
             }
             signs = Signs {
                 det_a: s.kin.det_a,
-                sin_bt: [s.kin.chains[0].sin_bt, s.kin.chains[1].sin_bt, s.kin.chains[2].sin_bt],
+                sin_bt: [
+                    s.kin.chains[0].sin_bt,
+                    s.kin.chains[1].sin_bt,
+                    s.kin.chains[2].sin_bt,
+                ],
                 valid: true,
             };
             for m in 0..5 {
@@ -248,7 +266,13 @@ impl<'r> Evaluator<'r> {
     }
 
     /// A full plan for `carriage` on `task` (solver report: `evaluated`; callers overwrite it).
-    pub fn plan(&mut self, task: &Task, carriage: &Carriage, settings: &Settings, strategy: &str) -> Plan {
+    pub fn plan(
+        &mut self,
+        task: &Task,
+        carriage: &Carriage,
+        settings: &Settings,
+        strategy: &str,
+    ) -> Plan {
         let robot = self.robot;
         let n = task.len();
         let ni = self.inputs();
@@ -268,8 +292,16 @@ impl<'r> Evaluator<'r> {
             theta_dot: vec![nan3; n],
             theta_ddot: vec![nan3; n],
             zeta: carriage.zeta.clone(),
-            zeta_dot: if self.redundant { carriage.zeta_dot.clone() } else { vec![[0.0; 3]; n] },
-            zeta_ddot: if self.redundant { carriage.zeta_ddot.clone() } else { vec![[0.0; 3]; n] },
+            zeta_dot: if self.redundant {
+                carriage.zeta_dot.clone()
+            } else {
+                vec![[0.0; 3]; n]
+            },
+            zeta_ddot: if self.redundant {
+                carriage.zeta_ddot.clone()
+            } else {
+                vec![[0.0; 3]; n]
+            },
             beta: vec![nan3; n],
             metrics: MetricTraces {
                 phi1: vec![f64::NAN; n],
@@ -307,10 +339,15 @@ impl<'r> Evaluator<'r> {
             let z = p.zeta[k];
             for i in 0..3 {
                 let ch = &robot.chains[i];
-                if self.redundant && !zeta_flagged[i] && !(z[i] > ch.zeta_min && z[i] < ch.zeta_max) {
+                if self.redundant && !zeta_flagged[i] && !(z[i] > ch.zeta_min && z[i] < ch.zeta_max)
+                {
                     zeta_flagged[i] = true;
                     singular = true;
-                    let limit = if z[i] >= ch.zeta_max { ch.zeta_max } else { ch.zeta_min };
+                    let limit = if z[i] >= ch.zeta_max {
+                        ch.zeta_max
+                    } else {
+                        ch.zeta_min
+                    };
                     violations.push(Violation {
                         kind: ViolationKind::ZetaLimit,
                         sample: Some(k),
@@ -328,15 +365,26 @@ impl<'r> Evaluator<'r> {
                     });
                 }
             }
-            let s = match self.sample(&task.pose[k], &task.pose_dot[k], &task.pose_ddot[k], &z, &p.zeta_dot[k], &p.zeta_ddot[k]) {
+            let s = match self.sample(
+                &task.pose[k],
+                &task.pose_dot[k],
+                &task.pose_ddot[k],
+                &z,
+                &p.zeta_dot[k],
+                &p.zeta_ddot[k],
+            ) {
                 Ok(s) => s,
                 Err(issue) => {
                     singular = true;
                     // one violation per chain and kind: the first sample where it happens
                     let first = match issue {
-                        SampleIssue::Unreachable(u) => !std::mem::replace(&mut unreachable_flagged[u.chain], true),
+                        SampleIssue::Unreachable(u) => {
+                            !std::mem::replace(&mut unreachable_flagged[u.chain], true)
+                        }
                         SampleIssue::SingularA => !std::mem::replace(&mut parallel_flagged, true),
-                        SampleIssue::SingularW(i) => !std::mem::replace(&mut serial_flagged[i], true),
+                        SampleIssue::SingularW(i) => {
+                            !std::mem::replace(&mut serial_flagged[i], true)
+                        }
                     };
                     if first {
                         violations.push(issue_violation(issue, k, t, &p.pose[k]));
@@ -347,7 +395,11 @@ impl<'r> Evaluator<'r> {
             let (par, ser) = Self::sign_change(&signs, &s);
             signs = Signs {
                 det_a: s.kin.det_a,
-                sin_bt: [s.kin.chains[0].sin_bt, s.kin.chains[1].sin_bt, s.kin.chains[2].sin_bt],
+                sin_bt: [
+                    s.kin.chains[0].sin_bt,
+                    s.kin.chains[1].sin_bt,
+                    s.kin.chains[2].sin_bt,
+                ],
                 valid: true,
             };
             let mut sample_singular = false;
@@ -358,7 +410,11 @@ impl<'r> Evaluator<'r> {
                     let (value, limit, why) = if par {
                         (s.kin.det_a, 0.0, "det A changes sign".to_string())
                     } else {
-                        (s.cond_a, settings.max_condition, format!("κ(A′) = {:.1} exceeds max_condition", s.cond_a))
+                        (
+                            s.cond_a,
+                            settings.max_condition,
+                            format!("κ(A′) = {:.1} exceeds max_condition", s.cond_a),
+                        )
                     };
                     violations.push(Violation {
                         kind: ViolationKind::ParallelSingularity,
@@ -368,7 +424,9 @@ impl<'r> Evaluator<'r> {
                         input: None,
                         value,
                         limit,
-                        message: format!("parallel (type II) singularity at sample {k} (t = {t:.4} s): {why}"),
+                        message: format!(
+                            "parallel (type II) singularity at sample {k} (t = {t:.4} s): {why}"
+                        ),
                     });
                 }
             }
@@ -502,7 +560,11 @@ impl<'r> Evaluator<'r> {
             phi4: nanif(means[3]),
             phi5: nanif(means[4]),
             phi6: p.phi6,
-            max_cond_a: if singular && max_cond_a == 0.0 { f64::NAN } else { max_cond_a },
+            max_cond_a: if singular && max_cond_a == 0.0 {
+                f64::NAN
+            } else {
+                max_cond_a
+            },
             max_current,
             rms_current,
         };

@@ -86,7 +86,12 @@ pub struct Kinematics {
 
 /// Position IK of one chain for pose X and carriage ζ.
 #[inline]
-pub fn chain_pose(ch: &Chain, pose: &[f64; 3], zeta: f64, index: usize) -> Result<ChainPose, Unreachable> {
+pub fn chain_pose(
+    ch: &Chain,
+    pose: &[f64; 3],
+    zeta: f64,
+    index: usize,
+) -> Result<ChainPose, Unreachable> {
     let a = ch.guide_center + ch.guide_dir * zeta;
     let rp = rot(pose[2], &ch.anchor);
     let c = Vector2::new(pose[0], pose[1]) + rp;
@@ -94,15 +99,27 @@ pub fn chain_pose(ch: &Chain, pose: &[f64; 3], zeta: f64, index: usize) -> Resul
     let d = rho.norm();
     let lo = (ch.l2 - ch.l3).abs();
     let hi = ch.l2 + ch.l3;
-    if !(d >= lo) {
-        return Err(Unreachable { chain: index, d, limit: lo });
+    if d.is_nan() || d < lo {
+        return Err(Unreachable {
+            chain: index,
+            d,
+            limit: lo,
+        });
     }
-    if !(d <= hi) {
-        return Err(Unreachable { chain: index, d, limit: hi });
+    if d > hi {
+        return Err(Unreachable {
+            chain: index,
+            d,
+            limit: hi,
+        });
     }
     if d == 0.0 {
         // l2 = l3 and Cᵢ on Aᵢ: θ is undefined.
-        return Err(Unreachable { chain: index, d, limit: lo });
+        return Err(Unreachable {
+            chain: index,
+            d,
+            limit: lo,
+        });
     }
     let cos_arg = ((d * d + ch.l2 * ch.l2 - ch.l3 * ch.l3) / (2.0 * ch.l2 * d)).clamp(-1.0, 1.0);
     let theta = rho.y.atan2(rho.x) + ch.elbow * cos_arg.acos();
@@ -122,7 +139,11 @@ pub fn chain_pose(ch: &Chain, pose: &[f64; 3], zeta: f64, index: usize) -> Resul
 }
 
 /// Position kinematics, A, B and det A at one sample.
-pub fn position(robot: &Robot, pose: &[f64; 3], zeta: &[f64; 3]) -> Result<Kinematics, Unreachable> {
+pub fn position(
+    robot: &Robot,
+    pose: &[f64; 3],
+    zeta: &[f64; 3],
+) -> Result<Kinematics, Unreachable> {
     let mut k = Kinematics::default();
     for i in 0..3 {
         let ch = &robot.chains[i];
@@ -198,7 +219,8 @@ pub fn rates(
         let w1 = up(cp.theta) * ch.l2;
         let w2 = up(cp.beta) * ch.l3;
         let (td, bd) = solve_w(&w1, &w2, &(c_dot - a_dot));
-        let rhs = c_ddot - a_ddot + u(cp.theta) * (ch.l2 * td * td) + u(cp.beta) * (ch.l3 * bd * bd);
+        let rhs =
+            c_ddot - a_ddot + u(cp.theta) * (ch.l2 * td * td) + u(cp.beta) * (ch.l3 * bd * bd);
         let (tdd, bdd) = solve_w(&w1, &w2, &rhs);
         r.theta_dot[i] = td;
         r.beta_dot[i] = bd;

@@ -12,6 +12,10 @@
 //!
 //! Units are SI everywhere (m, rad, s, kg, N, N·m, A).
 
+// Index loops over chains (i = 0..3), inputs and metrics mirror MODEL.md's subscripts; iterator
+// rewrites of them would obscure which row of which formula is being computed.
+#![allow(clippy::needless_range_loop)]
+
 pub mod carriage;
 pub mod control;
 pub mod ddp;
@@ -50,7 +54,10 @@ pub(crate) fn parse_json<T: serde::de::DeserializeOwned>(what: &str, text: &str)
 
 /// Parse any serde value (already JSON) with field paths; used by callers holding a
 /// `serde_json::Value` (the service's request bodies).
-pub fn from_value<T: serde::de::DeserializeOwned>(what: &str, value: serde_json::Value) -> Result<T> {
+pub fn from_value<T: serde::de::DeserializeOwned>(
+    what: &str,
+    value: serde_json::Value,
+) -> Result<T> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
         ModelError::Parse {
@@ -66,7 +73,13 @@ pub fn from_value<T: serde::de::DeserializeOwned>(what: &str, value: serde_json:
 /// Returns a plan whether or not it is feasible (`plan.feasible`, `plan.violations`), and whether
 /// or not its solver converged (`plan.solver.status`). Errors only on invalid settings, or when
 /// `ctl` stopped the solve ([`ModelError::Stopped`]).
-pub fn plan(robot: &Robot, task: &Task, strategy: Strategy, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
+pub fn plan(
+    robot: &Robot,
+    task: &Task,
+    strategy: Strategy,
+    settings: &Settings,
+    ctl: &SolveControl,
+) -> Result<Plan> {
     settings.validate()?;
     let plan = match strategy {
         Strategy::NonRedundant => strategies::non_redundant(robot, task, settings, ctl),
@@ -79,7 +92,12 @@ pub fn plan(robot: &Robot, task: &Task, strategy: Strategy, settings: &Settings,
 }
 
 /// Evaluate a given carriage trajectory on `task`: the plan it implies (strategy `"evaluation"`).
-pub fn evaluate(robot: &Robot, task: &Task, carriage: &Carriage, settings: &Settings) -> Result<Plan> {
+pub fn evaluate(
+    robot: &Robot,
+    task: &Task,
+    carriage: &Carriage,
+    settings: &Settings,
+) -> Result<Plan> {
     settings.validate()?;
     if carriage.zeta.len() != task.len() {
         return Err(ModelError::invalid(

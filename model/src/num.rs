@@ -14,7 +14,10 @@ pub fn de_f64<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
 
 /// `[number | null]` → Vec<f64>.
 pub fn de_vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
-    Ok(Vec::<Option<f64>>::deserialize(d)?.into_iter().map(nan).collect())
+    Ok(Vec::<Option<f64>>::deserialize(d)?
+        .into_iter()
+        .map(nan)
+        .collect())
 }
 
 /// `[[number | null; 3]]` → Vec<[f64; 3]>.

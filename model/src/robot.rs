@@ -13,7 +13,7 @@ use crate::error::{ModelError, Result};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
-pub struct CarriageSpec {
+pub struct CarriageBodySpec {
     /// Mass m0 (kg), > 0.
     pub mass: f64,
 }
@@ -89,7 +89,7 @@ pub struct ChainSpec {
     /// Carriage position when used as a 3RRR (m), within [zeta_min, zeta_max].
     pub zeta_lock: f64,
     /// Carriage body.
-    pub carriage: CarriageSpec,
+    pub carriage: CarriageBodySpec,
     /// Link 1 (pivot Aᵢ).
     pub link1: LinkSpec,
     /// Link 2 (pivot Bᵢ).
@@ -255,7 +255,11 @@ fn actuator(path: &str, a: &ActuatorSpec, prismatic: bool) -> Result<Actuator> {
     positive(&f("gear_ratio"), a.gear_ratio)?;
     finite(&f("efficiency"), a.efficiency)?;
     if !(a.efficiency > 0.0 && a.efficiency <= 1.0) {
-        return Err(ModelError::invalid(f("efficiency"), a.efficiency, "must be in (0, 1]"));
+        return Err(ModelError::invalid(
+            f("efficiency"),
+            a.efficiency,
+            "must be in (0, 1]",
+        ));
     }
     positive(&f("torque_constant"), a.torque_constant)?;
     let rotor = match a.rotor_inertia {
@@ -329,7 +333,10 @@ fn chain(i: usize, c: &ChainSpec) -> Result<Chain> {
         return Err(ModelError::invalid(
             f("zeta_lock"),
             c.zeta_lock,
-            format!("must lie in the carriage travel [{}, {}]", c.zeta_min, c.zeta_max),
+            format!(
+                "must lie in the carriage travel [{}, {}]",
+                c.zeta_min, c.zeta_max
+            ),
         ));
     }
     positive(&f("carriage.mass"), c.carriage.mass)?;

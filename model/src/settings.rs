@@ -203,12 +203,22 @@ impl Settings {
     /// Check every field; errors name the path (`weights.c2`, `local.max_step`).
     pub fn validate(&self) -> Result<()> {
         for (i, c) in self.weights.as_array().iter().enumerate() {
-            check(&format!("weights.c{}", i + 1), *c, *c >= 0.0, "must be a finite number >= 0")?;
+            check(
+                &format!("weights.c{}", i + 1),
+                *c,
+                *c >= 0.0,
+                "must be a finite number >= 0",
+            )?;
         }
         check("c_h", self.c_h, self.c_h > 0.0, "must be > 0")?;
         check("c_r", self.c_r, self.c_r > 0.0, "must be > 0")?;
         check("c_a", self.c_a, self.c_a >= 0.0, "must be >= 0")?;
-        check("max_condition", self.max_condition, self.max_condition > 1.0, "must be > 1")?;
+        check(
+            "max_condition",
+            self.max_condition,
+            self.max_condition > 1.0,
+            "must be > 1",
+        )?;
         check(
             "min_serial_sine",
             self.min_serial_sine,
@@ -224,17 +234,39 @@ impl Settings {
             ));
         }
         if d.population < 8 || d.population > 10_000 {
-            return Err(ModelError::invalid("direct_global.population", d.population, "must be in [8, 10000]"));
+            return Err(ModelError::invalid(
+                "direct_global.population",
+                d.population,
+                "must be in [8, 10000]",
+            ));
         }
         if d.generations < 1 {
-            return Err(ModelError::invalid("direct_global.generations", d.generations, "must be >= 1"));
+            return Err(ModelError::invalid(
+                "direct_global.generations",
+                d.generations,
+                "must be >= 1",
+            ));
         }
-        check("direct_global.tolerance", d.tolerance, d.tolerance > 0.0, "must be > 0")?;
+        check(
+            "direct_global.tolerance",
+            d.tolerance,
+            d.tolerance > 0.0,
+            "must be > 0",
+        )?;
         if d.coarse_stride < 1 || d.coarse_stride > 1000 {
-            return Err(ModelError::invalid("direct_global.coarse_stride", d.coarse_stride, "must be in [1, 1000]"));
+            return Err(ModelError::invalid(
+                "direct_global.coarse_stride",
+                d.coarse_stride,
+                "must be in [1, 1000]",
+            ));
         }
         let l = &self.local;
-        check("local.max_step", l.max_step, l.max_step > 0.0, "must be > 0")?;
+        check(
+            "local.max_step",
+            l.max_step,
+            l.max_step > 0.0,
+            "must be > 0",
+        )?;
         if l.max_substeps_per_sample < 1 || l.max_substeps_per_sample > 10_000_000 {
             return Err(ModelError::invalid(
                 "local.max_substeps_per_sample",
@@ -242,10 +274,20 @@ impl Settings {
                 "must be in [1, 10000000]",
             ));
         }
-        check("local.gradient_step", l.gradient_step, l.gradient_step > 0.0 && l.gradient_step < 1e-2, "must be in (0, 0.01)")?;
+        check(
+            "local.gradient_step",
+            l.gradient_step,
+            l.gradient_step > 0.0 && l.gradient_step < 1e-2,
+            "must be in (0, 0.01)",
+        )?;
         if let Some(z) = l.zeta0 {
             for (i, v) in z.iter().enumerate() {
-                check(&format!("local.zeta0[{i}]"), *v, true, "must be a finite number")?;
+                check(
+                    &format!("local.zeta0[{i}]"),
+                    *v,
+                    true,
+                    "must be a finite number",
+                )?;
             }
         }
         if l.initial_ascent_steps < 1 || l.initial_ascent_steps > 10_000_000 {
@@ -256,9 +298,18 @@ impl Settings {
             ));
         }
         if self.ddp.max_iterations < 1 || self.ddp.max_iterations > 100_000 {
-            return Err(ModelError::invalid("ddp.max_iterations", self.ddp.max_iterations, "must be in [1, 100000]"));
+            return Err(ModelError::invalid(
+                "ddp.max_iterations",
+                self.ddp.max_iterations,
+                "must be in [1, 100000]",
+            ));
         }
-        check("ddp.tolerance", self.ddp.tolerance, self.ddp.tolerance > 0.0, "must be > 0")?;
+        check(
+            "ddp.tolerance",
+            self.ddp.tolerance,
+            self.ddp.tolerance > 0.0,
+            "must be > 0",
+        )?;
         Ok(())
     }
 }

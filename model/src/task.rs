@@ -84,7 +84,11 @@ fn check_rows(field: &str, rows: &[[f64; 3]]) -> Result<()> {
     for (k, r) in rows.iter().enumerate() {
         for (j, v) in r.iter().enumerate() {
             if !v.is_finite() {
-                return Err(ModelError::invalid(format!("{field}[{k}][{j}]"), v, "must be a finite number"));
+                return Err(ModelError::invalid(
+                    format!("{field}[{k}][{j}]"),
+                    v,
+                    "must be a finite number",
+                ));
             }
         }
     }
@@ -120,14 +124,19 @@ impl Task {
 
     /// The default task (`task.default.json`).
     pub fn default_task() -> Task {
-        Task::from_json(crate::robot::DEFAULT_TASK_JSON).expect("the embedded default task is valid")
+        Task::from_json(crate::robot::DEFAULT_TASK_JSON)
+            .expect("the embedded default task is valid")
     }
 
     /// Validate a spec and sample it. Field paths are relative to the task (`waypoints[1].t`).
     pub fn from_spec(spec: &TaskSpec) -> Result<Task> {
         let dt = spec.sample_period;
         if !dt.is_finite() || dt <= 0.0 {
-            return Err(ModelError::invalid("sample_period", dt, "must be a finite number > 0"));
+            return Err(ModelError::invalid(
+                "sample_period",
+                dt,
+                "must be a finite number > 0",
+            ));
         }
         match (&spec.waypoints, &spec.samples) {
             (Some(_), Some(_)) => Err(ModelError::invalid(
@@ -148,7 +157,11 @@ impl Task {
     fn from_samples(name: Option<String>, dt: f64, s: &TaskSamples) -> Result<Task> {
         let n = s.pose.len();
         if n < 2 {
-            return Err(ModelError::invalid("samples.pose", format!("{n} rows"), "needs at least 2 samples"));
+            return Err(ModelError::invalid(
+                "samples.pose",
+                format!("{n} rows"),
+                "needs at least 2 samples",
+            ));
         }
         if n > MAX_SAMPLES {
             return Err(ModelError::invalid(
@@ -157,7 +170,10 @@ impl Task {
                 format!("at most {MAX_SAMPLES} samples"),
             ));
         }
-        for (field, rows) in [("samples.pose_dot", &s.pose_dot), ("samples.pose_ddot", &s.pose_ddot)] {
+        for (field, rows) in [
+            ("samples.pose_dot", &s.pose_dot),
+            ("samples.pose_ddot", &s.pose_ddot),
+        ] {
             if rows.len() != n {
                 return Err(ModelError::invalid(
                     field,
@@ -180,11 +196,19 @@ impl Task {
 
     fn from_waypoints(name: Option<String>, dt: f64, w: &[Waypoint]) -> Result<Task> {
         if w.len() < 2 {
-            return Err(ModelError::invalid("waypoints", format!("{} waypoints", w.len()), "needs at least 2"));
+            return Err(ModelError::invalid(
+                "waypoints",
+                format!("{} waypoints", w.len()),
+                "needs at least 2",
+            ));
         }
         for (i, p) in w.iter().enumerate() {
             if !p.t.is_finite() {
-                return Err(ModelError::invalid(format!("waypoints[{i}].t"), p.t, "must be a finite number"));
+                return Err(ModelError::invalid(
+                    format!("waypoints[{i}].t"),
+                    p.t,
+                    "must be a finite number",
+                ));
             }
             for j in 0..3 {
                 if !p.pose[j].is_finite() {
@@ -196,7 +220,11 @@ impl Task {
                 }
             }
             if i == 0 && p.t != 0.0 {
-                return Err(ModelError::invalid("waypoints[0].t", p.t, "the first waypoint must be at t = 0"));
+                return Err(ModelError::invalid(
+                    "waypoints[0].t",
+                    p.t,
+                    "the first waypoint must be at t = 0",
+                ));
             }
             if i > 0 && p.t <= w[i - 1].t {
                 return Err(ModelError::invalid(

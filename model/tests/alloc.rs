@@ -1,6 +1,8 @@
 //! The per-sample hot loop allocates nothing after the evaluator is built (a counting global
 //! allocator observes every heap allocation of this test binary).
 
+#![allow(clippy::needless_range_loop)]
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -37,7 +39,11 @@ fn full_task_cost_evaluation_allocates_nothing() {
     let zeta_at = |k: usize| {
         let (s, sd, sdd) = redres_model::task::quintic(task.time(k) / total);
         let d = 0.02;
-        ([0.05 + d * s, -0.03, 0.01], [d * sd / total, 0.0, 0.0], [d * sdd / (total * total), 0.0, 0.0])
+        (
+            [0.05 + d * s, -0.03, 0.01],
+            [d * sd / total, 0.0, 0.0],
+            [d * sdd / (total * total), 0.0, 0.0],
+        )
     };
     let warm = ev.cost(&task, &settings, 1, zeta_at);
     assert!(warm.is_finite());
@@ -47,11 +53,24 @@ fn full_task_cost_evaluation_allocates_nothing() {
         acc += ev.cost(&task, &settings, 1, zeta_at);
     }
     let after = ALLOCS.load(Ordering::SeqCst);
-    assert_eq!(after - before, 0, "{} allocations in 5 full evaluations", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 5 full evaluations",
+        after - before
+    );
     assert!((acc / 5.0 - warm).abs() < 1e-12 * warm.abs());
     // and the per-sample path used by the local scheme
     let before = ALLOCS.load(Ordering::SeqCst);
-    let v = ev.local_phi(&settings, &task.pose[100], &task.pose_dot[100], &task.pose_ddot[100], &[0.05, -0.03, 0.01], &[0.0; 3], &[0.0; 3]);
+    let v = ev.local_phi(
+        &settings,
+        &task.pose[100],
+        &task.pose_dot[100],
+        &task.pose_ddot[100],
+        &[0.05, -0.03, 0.01],
+        &[0.0; 3],
+        &[0.0; 3],
+    );
     assert!(v.is_finite());
     assert_eq!(ALLOCS.load(Ordering::SeqCst) - before, 0);
 }

@@ -1,10 +1,15 @@
 //! Bad input is an error naming the field; a task that leaves the workspace is an infeasible
 //! plan naming the chain and the sample, never a panic or NaN in the output.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use redres_model::robot::DEFAULT_ROBOT_JSON;
-use redres_model::{evaluate, plan, Carriage, ModelError, Robot, Settings, SolveControl, Strategy, Task, ViolationKind};
+use redres_model::{
+    evaluate, plan, Carriage, ModelError, Robot, Settings, SolveControl, Strategy, Task,
+    ViolationKind,
+};
 use serde_json::{json, Value};
 
 fn robot_with(path: &[&str], value: Value) -> Result<Robot, ModelError> {
@@ -19,7 +24,11 @@ fn robot_with(path: &[&str], value: Value) -> Result<Robot, ModelError> {
             }
             break;
         }
-        cur = if let Ok(i) = p.parse::<usize>() { &mut cur[i] } else { &mut cur[*p] };
+        cur = if let Ok(i) = p.parse::<usize>() {
+            &mut cur[i]
+        } else {
+            &mut cur[*p]
+        };
     }
     Robot::from_json(&v.to_string())
 }
@@ -33,62 +42,162 @@ fn every_invalid_robot_field_is_named() {
     let cases: Vec<(Vec<&str>, Value, &str)> = vec![
         (vec!["platform", "mass"], json!(0.0), "platform.mass"),
         (vec!["platform", "inertia"], json!(-1.0), "platform.inertia"),
-        (vec!["characteristic_length"], json!(-0.1), "characteristic_length"),
+        (
+            vec!["characteristic_length"],
+            json!(-0.1),
+            "characteristic_length",
+        ),
         (vec!["chains", "1", "l2"], json!(-0.25), "chains[1].l2"),
         (vec!["chains", "2", "l3"], json!(0.0), "chains[2].l3"),
         (vec!["chains", "0", "elbow"], json!(0), "chains[0].elbow"),
-        (vec!["chains", "0", "zeta_min"], json!(0.3), "chains[0].zeta_min"),
-        (vec!["chains", "1", "zeta_lock"], json!(0.4), "chains[1].zeta_lock"),
-        (vec!["chains", "0", "carriage", "mass"], json!(-1.5), "chains[0].carriage.mass"),
-        (vec!["chains", "0", "link1", "mass"], json!(0.0), "chains[0].link1.mass"),
-        (vec!["chains", "0", "link1", "com"], json!(0.3), "chains[0].link1.com"),
-        (vec!["chains", "2", "link2", "inertia_cm"], json!(-1e-3), "chains[2].link2.inertia_cm"),
-        (vec!["chains", "1", "revolute_actuator", "efficiency"], json!(1.2), "chains[1].revolute_actuator.efficiency"),
-        (vec!["chains", "1", "revolute_actuator", "efficiency"], json!(0.0), "chains[1].revolute_actuator.efficiency"),
-        (vec!["chains", "0", "prismatic_actuator", "screw_lead"], json!(0.0), "chains[0].prismatic_actuator.screw_lead"),
-        (vec!["chains", "0", "prismatic_actuator", "gear_ratio"], json!(-3.5), "chains[0].prismatic_actuator.gear_ratio"),
-        (vec!["chains", "0", "prismatic_actuator", "torque_constant"], json!(0.0), "chains[0].prismatic_actuator.torque_constant"),
-        (vec!["chains", "0", "revolute_actuator", "current_peak"], json!(1.0), "chains[0].revolute_actuator.current_peak"),
-        (vec!["chains", "0", "revolute_actuator", "rotor_inertia"], json!(-1.0), "chains[0].revolute_actuator.rotor_inertia"),
-        (vec!["chains", "0", "revolute_actuator", "screw_lead"], json!(0.01), "chains[0].revolute_actuator.screw_lead"),
+        (
+            vec!["chains", "0", "zeta_min"],
+            json!(0.3),
+            "chains[0].zeta_min",
+        ),
+        (
+            vec!["chains", "1", "zeta_lock"],
+            json!(0.4),
+            "chains[1].zeta_lock",
+        ),
+        (
+            vec!["chains", "0", "carriage", "mass"],
+            json!(-1.5),
+            "chains[0].carriage.mass",
+        ),
+        (
+            vec!["chains", "0", "link1", "mass"],
+            json!(0.0),
+            "chains[0].link1.mass",
+        ),
+        (
+            vec!["chains", "0", "link1", "com"],
+            json!(0.3),
+            "chains[0].link1.com",
+        ),
+        (
+            vec!["chains", "2", "link2", "inertia_cm"],
+            json!(-1e-3),
+            "chains[2].link2.inertia_cm",
+        ),
+        (
+            vec!["chains", "1", "revolute_actuator", "efficiency"],
+            json!(1.2),
+            "chains[1].revolute_actuator.efficiency",
+        ),
+        (
+            vec!["chains", "1", "revolute_actuator", "efficiency"],
+            json!(0.0),
+            "chains[1].revolute_actuator.efficiency",
+        ),
+        (
+            vec!["chains", "0", "prismatic_actuator", "screw_lead"],
+            json!(0.0),
+            "chains[0].prismatic_actuator.screw_lead",
+        ),
+        (
+            vec!["chains", "0", "prismatic_actuator", "gear_ratio"],
+            json!(-3.5),
+            "chains[0].prismatic_actuator.gear_ratio",
+        ),
+        (
+            vec!["chains", "0", "prismatic_actuator", "torque_constant"],
+            json!(0.0),
+            "chains[0].prismatic_actuator.torque_constant",
+        ),
+        (
+            vec!["chains", "0", "revolute_actuator", "current_peak"],
+            json!(1.0),
+            "chains[0].revolute_actuator.current_peak",
+        ),
+        (
+            vec!["chains", "0", "revolute_actuator", "rotor_inertia"],
+            json!(-1.0),
+            "chains[0].revolute_actuator.rotor_inertia",
+        ),
+        (
+            vec!["chains", "0", "revolute_actuator", "screw_lead"],
+            json!(0.01),
+            "chains[0].revolute_actuator.screw_lead",
+        ),
         // parse-level: unknown field, wrong type
         (vec!["chains", "0", "colour"], json!("red"), "chains[0]"),
         (vec!["chains", "0", "l2"], json!("long"), "chains[0].l2"),
         (vec!["platform", "mass"], json!(null), "platform.mass"),
     ];
     for (path, value, expect) in cases {
-        let err = robot_with(&path, value.clone()).expect_err(&format!("{path:?} = {value} must be rejected"));
+        let err = robot_with(&path, value.clone())
+            .expect_err(&format!("{path:?} = {value} must be rejected"));
         let f = field_of(&err);
-        assert!(f.starts_with(expect), "{path:?} = {value}: error names {f:?}, expected {expect:?} ({err})");
+        assert!(
+            f.starts_with(expect),
+            "{path:?} = {value}: error names {f:?}, expected {expect:?} ({err})"
+        );
         assert!(!err.to_string().is_empty());
     }
     // unknown top-level field and wrong number of chains
     let mut v: Value = serde_json::from_str(DEFAULT_ROBOT_JSON).unwrap();
     v["chains"].as_array_mut().unwrap().pop();
-    assert_eq!(field_of(&Robot::from_json(&v.to_string()).unwrap_err()), "chains");
+    assert_eq!(
+        field_of(&Robot::from_json(&v.to_string()).unwrap_err()),
+        "chains"
+    );
     let mut v: Value = serde_json::from_str(DEFAULT_ROBOT_JSON).unwrap();
     v["wheels"] = json!(4);
-    assert!(matches!(Robot::from_json(&v.to_string()).unwrap_err(), ModelError::Parse { .. }));
+    assert!(matches!(
+        Robot::from_json(&v.to_string()).unwrap_err(),
+        ModelError::Parse { .. }
+    ));
 }
 
 #[test]
 fn every_invalid_task_field_is_named() {
     let cases = [
-        (json!({"sample_period": 0.0, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0,0]}]}), "sample_period"),
-        (json!({"sample_period": 0.003, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0,0]}]}), "sample_period"),
-        (json!({"sample_period": 0.01, "waypoints": [{"t": 0.5, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0,0]}]}), "waypoints[0].t"),
-        (json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 0.0, "pose": [0,0,0]}]}), "waypoints[1].t"),
-        (json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0]}]}), "waypoints"),
+        (
+            json!({"sample_period": 0.0, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0,0]}]}),
+            "sample_period",
+        ),
+        (
+            json!({"sample_period": 0.003, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0,0]}]}),
+            "sample_period",
+        ),
+        (
+            json!({"sample_period": 0.01, "waypoints": [{"t": 0.5, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0,0]}]}),
+            "waypoints[0].t",
+        ),
+        (
+            json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 0.0, "pose": [0,0,0]}]}),
+            "waypoints[1].t",
+        ),
+        (
+            json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0]}]}),
+            "waypoints",
+        ),
         (json!({"sample_period": 0.01}), "waypoints"),
-        (json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0]}]}), "waypoints[1].pose"),
-        (json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0], "speed": 1}, {"t": 1.0, "pose": [0,0,0]}]}), "waypoints[0]"),
-        (json!({"sample_period": 0.01, "samples": {"pose": [[0,0,0],[0,0,0]], "pose_dot": [[0,0,0]], "pose_ddot": [[0,0,0],[0,0,0]]}}), "samples.pose_dot"),
-        (json!({"sample_period": 0.01, "samples": {"pose": [[0,0,0]], "pose_dot": [[0,0,0]], "pose_ddot": [[0,0,0]]}}), "samples.pose"),
+        (
+            json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0]}, {"t": 1.0, "pose": [0,0]}]}),
+            "waypoints[1].pose",
+        ),
+        (
+            json!({"sample_period": 0.01, "waypoints": [{"t": 0.0, "pose": [0,0,0], "speed": 1}, {"t": 1.0, "pose": [0,0,0]}]}),
+            "waypoints[0]",
+        ),
+        (
+            json!({"sample_period": 0.01, "samples": {"pose": [[0,0,0],[0,0,0]], "pose_dot": [[0,0,0]], "pose_ddot": [[0,0,0],[0,0,0]]}}),
+            "samples.pose_dot",
+        ),
+        (
+            json!({"sample_period": 0.01, "samples": {"pose": [[0,0,0]], "pose_dot": [[0,0,0]], "pose_ddot": [[0,0,0]]}}),
+            "samples.pose",
+        ),
     ];
     for (doc, expect) in cases {
         let err = Task::from_json(&doc.to_string()).expect_err(&doc.to_string());
         let f = field_of(&err);
-        assert!(f.starts_with(expect), "{doc}: names {f:?}, expected {expect:?} ({err})");
+        assert!(
+            f.starts_with(expect),
+            "{doc}: names {f:?}, expected {expect:?} ({err})"
+        );
     }
 }
 
@@ -104,8 +213,14 @@ fn every_invalid_settings_field_is_named() {
         (json!({"min_serial_sine": 1.5}), "min_serial_sine"),
         (json!({"local": {"max_step": 0.0}}), "local.max_step"),
         (json!({"local": {"zeta0": [0.0, 0.0]}}), "local.zeta0"),
-        (json!({"direct_global": {"population": 2}}), "direct_global.population"),
-        (json!({"direct_global": {"max_evaluations": 1}}), "direct_global.max_evaluations"),
+        (
+            json!({"direct_global": {"population": 2}}),
+            "direct_global.population",
+        ),
+        (
+            json!({"direct_global": {"max_evaluations": 1}}),
+            "direct_global.max_evaluations",
+        ),
         (json!({"ddp": {"max_iterations": 0}}), "ddp.max_iterations"),
         (json!({"ddp": {"tolerance": -1}}), "ddp.tolerance"),
         (json!({"current_check": "some"}), "current_check"),
@@ -114,7 +229,10 @@ fn every_invalid_settings_field_is_named() {
     for (doc, expect) in cases {
         let err = Settings::from_json(&doc.to_string()).expect_err(&doc.to_string());
         let f = field_of(&err);
-        assert!(f.starts_with(expect), "{doc}: names {f:?}, expected {expect:?} ({err})");
+        assert!(
+            f.starts_with(expect),
+            "{doc}: names {f:?}, expected {expect:?} ({err})"
+        );
     }
     assert_eq!(Settings::from_json("{}").unwrap(), Settings::default());
 }
@@ -137,12 +255,23 @@ fn a_task_outside_the_workspace_is_infeasible_with_named_chain_and_sample() {
     )
     .unwrap();
     for strategy in redres_model::Strategy::ALL {
-        let p = plan(&robot, &task, strategy, &Settings::default(), &SolveControl::new()).unwrap();
+        let p = plan(
+            &robot,
+            &task,
+            strategy,
+            &Settings::default(),
+            &SolveControl::new(),
+        )
+        .unwrap();
         assert!(!p.feasible, "{strategy:?}");
         let v = p
             .violations
             .iter()
-            .find(|v| v.kind == ViolationKind::Unreachable || v.kind == ViolationKind::ParallelSingularity || v.kind == ViolationKind::SerialSingularity)
+            .find(|v| {
+                v.kind == ViolationKind::Unreachable
+                    || v.kind == ViolationKind::ParallelSingularity
+                    || v.kind == ViolationKind::SerialSingularity
+            })
             .unwrap_or_else(|| panic!("{strategy:?}: {:?}", p.violations));
         assert!(v.sample.is_some());
         if v.kind == ViolationKind::Unreachable {
@@ -156,9 +285,18 @@ fn a_task_outside_the_workspace_is_infeasible_with_named_chain_and_sample() {
     }
     let c = Carriage::constant(task.len(), [0.0; 3]);
     let p = evaluate(&robot, &task, &c, &Settings::default()).unwrap();
-    let v = p.violations.iter().find(|v| v.kind == ViolationKind::Unreachable).unwrap();
+    let v = p
+        .violations
+        .iter()
+        .find(|v| v.kind == ViolationKind::Unreachable)
+        .unwrap();
     assert!(v.chain.unwrap() >= 1 && v.chain.unwrap() <= 3);
-    assert!(v.value > v.limit, "d = {} beyond l2 + l3 = {}", v.value, v.limit);
+    assert!(
+        v.value > v.limit,
+        "d = {} beyond l2 + l3 = {}",
+        v.value,
+        v.limit
+    );
 }
 
 #[test]

@@ -2,6 +2,8 @@
 //! three redundant strategies return feasible plans; every plan, re-evaluated on its own ζ
 //! samples, reproduces its own cost and currents.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use redres_model::carriage::{Carriage, CarriageSamples, CarriageSpec};
@@ -10,7 +12,14 @@ use redres_model::{evaluate, plan, Plan, Settings, SolveControl, Strategy, Task,
 fn run(strategy: Strategy) -> Plan {
     let robot = common::default_robot();
     let task = Task::default_task();
-    plan(&robot, &task, strategy, &Settings::default(), &SolveControl::new()).unwrap()
+    plan(
+        &robot,
+        &task,
+        strategy,
+        &Settings::default(),
+        &SolveControl::new(),
+    )
+    .unwrap()
 }
 
 fn reevaluate(p: &Plan) -> Plan {
@@ -34,10 +43,16 @@ fn assert_continuous_angles(p: &Plan) {
         for i in 0..3 {
             let dt = (p.theta[k][i] - p.theta[k - 1][i]).abs();
             let db = (p.beta[k][i] - p.beta[k - 1][i]).abs();
-            assert!(dt < 0.5 && db < 0.5, "angle jump at sample {k}, chain {i}: Δθ {dt}, Δβ {db}");
+            assert!(
+                dt < 0.5 && db < 0.5,
+                "angle jump at sample {k}, chain {i}: Δθ {dt}, Δβ {db}"
+            );
             // and θ̇ agrees with the sampled θ (trapezoidal rule over one period)
             let mid = 0.5 * (p.theta_dot[k][i] + p.theta_dot[k - 1][i]) * p.sample_period;
-            assert!((p.theta[k][i] - p.theta[k - 1][i] - mid).abs() < 1e-3, "θ̇ inconsistent with θ at {k}");
+            assert!(
+                (p.theta[k][i] - p.theta[k - 1][i] - mid).abs() < 1e-3,
+                "θ̇ inconsistent with θ at {k}"
+            );
         }
     }
 }
@@ -46,7 +61,12 @@ fn assert_reproduces(p: &Plan) {
     assert_continuous_angles(p);
     let e = reevaluate(p);
     assert_eq!(e.feasible, p.feasible);
-    assert!((e.cost - p.cost).abs() <= 1e-12 * p.cost.abs(), "cost {} vs re-evaluated {}", p.cost, e.cost);
+    assert!(
+        (e.cost - p.cost).abs() <= 1e-12 * p.cost.abs(),
+        "cost {} vs re-evaluated {}",
+        p.cost,
+        e.cost
+    );
     for k in 0..p.t.len() {
         for j in 0..6 {
             assert_eq!(e.current[k][j], p.current[k][j]);
@@ -72,15 +92,26 @@ fn non_redundant_crosses_a_parallel_singularity() {
         .expect("a parallel_singularity violation");
     let k = v.sample.unwrap();
     // det A really changes sign at that sample
-    assert!(p.metrics.det_a[k - 1] * p.metrics.det_a[k] < 0.0, "det A {} -> {}", p.metrics.det_a[k - 1], p.metrics.det_a[k]);
+    assert!(
+        p.metrics.det_a[k - 1] * p.metrics.det_a[k] < 0.0,
+        "det A {} -> {}",
+        p.metrics.det_a[k - 1],
+        p.metrics.det_a[k]
+    );
     assert!(p.cost.is_infinite() && p.cost < 0.0);
     assert_eq!(p.torque[0].len(), 3);
     let text = serde_json::to_string(&p).unwrap();
     assert!(text.contains("\"cost\":null"));
     for v in &p.violations {
-        eprintln!("  {:?} sample {:?} chain {:?}: {}", v.kind, v.sample, v.chain, v.message);
+        eprintln!(
+            "  {:?} sample {:?} chain {:?}: {}",
+            v.kind, v.sample, v.chain, v.message
+        );
     }
-    eprintln!("non_redundant: {} violations, first parallel singularity at sample {k}", p.violations.len());
+    eprintln!(
+        "non_redundant: {} violations, first parallel singularity at sample {k}",
+        p.violations.len()
+    );
 }
 
 #[test]
@@ -138,7 +169,10 @@ fn max_cond_constant(robot: &redres_model::Robot, task: &Task, z: &[f64; 3]) -> 
             return f64::INFINITY;
         }
         sign = k.det_a;
-        worst = worst.max(redres_model::metrics::cond_a_normalised(&k, robot.characteristic_length));
+        worst = worst.max(redres_model::metrics::cond_a_normalised(
+            &k,
+            robot.characteristic_length,
+        ));
     }
     worst
 }
@@ -156,7 +190,11 @@ fn constant_carriages_exist_that_keep_conditioning_below_two() {
     for a in 0..g {
         for b in 0..g {
             for c in 0..g {
-                let z = [-0.24 + 0.48 * a as f64 / (g - 1) as f64, -0.24 + 0.48 * b as f64 / (g - 1) as f64, -0.24 + 0.48 * c as f64 / (g - 1) as f64];
+                let z = [
+                    -0.24 + 0.48 * a as f64 / (g - 1) as f64,
+                    -0.24 + 0.48 * b as f64 / (g - 1) as f64,
+                    -0.24 + 0.48 * c as f64 / (g - 1) as f64,
+                ];
                 let v = max_cond_constant(&robot, &task, &z);
                 if v < best.1 {
                     best = (z, v);
@@ -177,6 +215,13 @@ fn constant_carriages_exist_that_keep_conditioning_below_two() {
         &SolveControl::new(),
     )
     .unwrap();
-    eprintln!("3RRR at ζ = 0: max κ(A′) = {locked:.1}; best constant ζ = {:?}: max κ(A′) = {:.4}", r.x, -r.f);
-    assert!(-r.f < 2.0, "best constant carriages give max κ(A′) = {}", -r.f);
+    eprintln!(
+        "3RRR at ζ = 0: max κ(A′) = {locked:.1}; best constant ζ = {:?}: max κ(A′) = {:.4}",
+        r.x, -r.f
+    );
+    assert!(
+        -r.f < 2.0,
+        "best constant carriages give max κ(A′) = {}",
+        -r.f
+    );
 }

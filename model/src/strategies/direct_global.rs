@@ -20,7 +20,12 @@ use crate::task::{quintic, Task};
 use super::optim::{differential_evolution, nelder_mead};
 
 /// Plan by the direct global strategy.
-pub fn direct_global(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
+pub fn direct_global(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+) -> Result<Plan> {
     let start = Instant::now();
     let o = &settings.direct_global;
     let ev = Evaluator::new(robot, task.len(), true);
@@ -57,7 +62,11 @@ pub fn direct_global(robot: &Robot, task: &Task, settings: &Settings, ctl: &Solv
             (z, zd, zdd)
         })
     };
-    let lock = [robot.chains[0].zeta_lock, robot.chains[1].zeta_lock, robot.chains[2].zeta_lock];
+    let lock = [
+        robot.chains[0].zeta_lock,
+        robot.chains[1].zeta_lock,
+        robot.chains[2].zeta_lock,
+    ];
     let mut mid = [0.0; 6];
     for i in 0..6 {
         mid[i] = 0.5 * (lo[i] + hi[i]);
@@ -103,7 +112,11 @@ pub fn direct_global(robot: &Robot, task: &Task, settings: &Settings, ctl: &Solv
     .map_err(ModelError::Stopped)?;
     evaluations += l.evaluations;
     iterations += l.iterations;
-    let (x, fx) = if l.f >= f_full { (l.x, l.f) } else { (g.x, f_full) };
+    let (x, fx) = if l.f >= f_full {
+        (l.x, l.f)
+    } else {
+        (g.x, f_full)
+    };
     let status = if !fx.is_finite() {
         SolverStatus::NoFeasiblePoint
     } else if l.converged {

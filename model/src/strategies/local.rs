@@ -46,14 +46,26 @@ struct Frame<'a> {
 
 impl Frame<'_> {
     fn phi(&self, z: &[f64; 3]) -> f64 {
-        self.ev
-            .local_phi(self.settings, &self.pose, &self.pose_dot, &self.pose_ddot, z, &self.zd, &self.zdd)
+        self.ev.local_phi(
+            self.settings,
+            &self.pose,
+            &self.pose_dot,
+            &self.pose_ddot,
+            z,
+            &self.zd,
+            &self.zdd,
+        )
     }
 }
 
 /// Central-difference gradient and Hessian of φ_local at z (19 evaluations), or None where a
 /// stencil point is infeasible.
-fn grad_hess(fr: &Frame, z: &[f64; 3], h: f64, evals: &mut u64) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+fn grad_hess(
+    fr: &Frame,
+    z: &[f64; 3],
+    h: f64,
+    evals: &mut u64,
+) -> Option<(Vector3<f64>, Matrix3<f64>)> {
     let f0 = fr.phi(z);
     *evals += 1;
     if !f0.is_finite() {
@@ -80,7 +92,10 @@ fn grad_hess(fr: &Frame, z: &[f64; 3], h: f64, evals: &mut u64) -> Option<(Vecto
     for i in 0..3 {
         for j in (i + 1)..3 {
             let mut v = [0.0; 4];
-            for (s, (si, sj)) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)].iter().enumerate() {
+            for (s, (si, sj)) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+                .iter()
+                .enumerate()
+            {
                 let mut x = *z;
                 x[i] += si * h;
                 x[j] += sj * h;
@@ -126,7 +141,13 @@ fn bounds(robot: &Robot) -> ([f64; 3], [f64; 3]) {
 
 /// The maximiser of φ_local at t₀ with the task at rest: best point of a 5×5×5 grid, refined by
 /// Nelder–Mead.
-fn initial_zeta(ev: &Evaluator, task: &Task, settings: &Settings, ctl: &SolveControl, evals: &mut u64) -> Result<[f64; 3]> {
+fn initial_zeta(
+    ev: &Evaluator,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+    evals: &mut u64,
+) -> Result<[f64; 3]> {
     let robot = ev.robot();
     let (lo, hi) = bounds(robot);
     let fr = Frame {
@@ -138,7 +159,14 @@ fn initial_zeta(ev: &Evaluator, task: &Task, settings: &Settings, ctl: &SolveCon
         zd: [0.0; 3],
         zdd: [0.0; 3],
     };
-    let mut best = ([robot.chains[0].zeta_lock, robot.chains[1].zeta_lock, robot.chains[2].zeta_lock], f64::NEG_INFINITY);
+    let mut best = (
+        [
+            robot.chains[0].zeta_lock,
+            robot.chains[1].zeta_lock,
+            robot.chains[2].zeta_lock,
+        ],
+        f64::NEG_INFINITY,
+    );
     best.1 = fr.phi(&best.0);
     let grid = 5;
     for a in 0..grid {
@@ -247,7 +275,13 @@ pub fn local_reference(
             let mut h = remaining;
             // task state at the end of the candidate sub-step (linear interpolation between samples)
             let w = ((tau + h) / dt).min(1.0);
-            let lerp = |a: &[f64; 3], b: &[f64; 3]| [a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1]), a[2] + w * (b[2] - a[2])];
+            let lerp = |a: &[f64; 3], b: &[f64; 3]| {
+                [
+                    a[0] + w * (b[0] - a[0]),
+                    a[1] + w * (b[1] - a[1]),
+                    a[2] + w * (b[2] - a[2]),
+                ]
+            };
             let fr = Frame {
                 ev: &ev,
                 settings,
@@ -276,7 +310,9 @@ pub fn local_reference(
                 None => {
                     // A stencil point is infeasible: no step (the carriages hold), flagged.
                     if message.is_none() {
-                        message = Some(format!("φ_local not finite around ζ at sample {k}; carriages held"));
+                        message = Some(format!(
+                            "φ_local not finite around ζ at sample {k}; carriages held"
+                        ));
                     }
                     status = SolverStatus::Stalled;
                     Vector3::zeros()

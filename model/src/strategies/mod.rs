@@ -23,12 +23,21 @@ pub use two_stage::two_stage;
 
 /// 3RRR baseline: every ζᵢ locked at `zeta_lock`; reports where the task meets a singularity or
 /// leaves the workspace.
-pub fn non_redundant(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
+pub fn non_redundant(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+) -> Result<Plan> {
     let start = Instant::now();
     if let Some(r) = ctl.should_stop() {
         return Err(crate::ModelError::Stopped(r));
     }
-    let lock = [robot.chains[0].zeta_lock, robot.chains[1].zeta_lock, robot.chains[2].zeta_lock];
+    let lock = [
+        robot.chains[0].zeta_lock,
+        robot.chains[1].zeta_lock,
+        robot.chains[2].zeta_lock,
+    ];
     let carriage = Carriage::constant(task.len(), lock);
     let mut ev = Evaluator::new(robot, task.len(), false);
     let mut plan = ev.plan(task, &carriage, settings, "non_redundant");

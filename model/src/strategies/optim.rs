@@ -217,13 +217,15 @@ pub fn nelder_mead<const D: usize, F: FnMut(&[f64; D]) -> f64>(
         for (i, v) in idx.iter_mut().enumerate().take(n) {
             *v = i;
         }
-        idx[..n].sort_by(|a, b| vals[*a].partial_cmp(&vals[*b]).unwrap_or(std::cmp::Ordering::Equal));
+        idx[..n].sort_by(|a, b| {
+            vals[*a]
+                .partial_cmp(&vals[*b])
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
         let s2: Vec<[f64; D]> = idx[..n].iter().map(|&i| simplex[i]).collect();
         let v2: Vec<f64> = idx[..n].iter().map(|&i| vals[i]).collect();
-        for i in 0..n {
-            simplex[i] = s2[i];
-            vals[i] = v2[i];
-        }
+        simplex[..n].copy_from_slice(&s2);
+        vals[..n].copy_from_slice(&v2);
         let best = vals[0];
         let worst = vals[n - 1];
         let mut size: f64 = 0.0;
@@ -232,7 +234,11 @@ pub fn nelder_mead<const D: usize, F: FnMut(&[f64; D]) -> f64>(
                 size = size.max((simplex[i][d] - simplex[0][d]).abs());
             }
         }
-        if best.is_finite() && worst.is_finite() && (worst - best).abs() <= tol * best.abs().max(1e-12) && size <= xtol {
+        if best.is_finite()
+            && worst.is_finite()
+            && (worst - best).abs() <= tol * best.abs().max(1e-12)
+            && size <= xtol
+        {
             converged = true;
             break;
         }

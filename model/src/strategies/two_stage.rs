@@ -31,7 +31,12 @@ fn worse(a: SolverStatus, b: SolverStatus) -> SolverStatus {
 }
 
 /// Plan by the two-stage strategy.
-pub fn two_stage(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
+pub fn two_stage(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+) -> Result<Plan> {
     let start = Instant::now();
     let run = local_reference(robot, task, settings, ctl, |p| ctl.set_progress(0.85 * p))?;
     let n = task.len();
@@ -62,7 +67,11 @@ pub fn two_stage(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveCon
         iters2 = iters2.max(rep.iterations);
         evals2 += rep.evaluations;
         if rep.active_bounds > 0 || rep.start_clamped {
-            notes.push(format!("carriage {}: {} samples on a bound", i + 1, rep.active_bounds));
+            notes.push(format!(
+                "carriage {}: {} samples on a bound",
+                i + 1,
+                rep.active_bounds
+            ));
         }
         for k in 0..n {
             zeta[k][i] = out[k];
@@ -74,7 +83,11 @@ pub fn two_stage(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveCon
         evaluations: evals2,
         wall_time_s: t2.elapsed().as_secs_f64(),
         substeps: None,
-        message: if notes.is_empty() { None } else { Some(notes.join("; ")) },
+        message: if notes.is_empty() {
+            None
+        } else {
+            Some(notes.join("; "))
+        },
     };
     ctl.set_progress(0.95);
     let carriage = Carriage::from_positions(zeta, task.dt);

@@ -1,5 +1,6 @@
 //! Shared helpers of the model's integration tests.
 #![allow(dead_code)]
+#![allow(clippy::needless_range_loop)]
 
 use redres_model::robot::{RobotSpec, DEFAULT_ROBOT_JSON};
 use redres_model::Robot;
@@ -42,7 +43,7 @@ pub fn asymmetric_robot() -> Robot {
 /// Deterministic pseudo-random numbers in [0, 1) (SplitMix64), so tests need no seed plumbing.
 pub struct Rng(pub u64);
 impl Rng {
-    pub fn next(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -50,6 +51,6 @@ impl Rng {
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
+        lo + (hi - lo) * self.uniform()
     }
 }
