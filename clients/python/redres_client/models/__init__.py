@@ -4,6 +4,7 @@ from .accepted import Accepted
 from .actuator_spec import ActuatorSpec
 from .approval import Approval
 from .approval_request import ApprovalRequest
+from .carriage_body_spec import CarriageBodySpec
 from .carriage_samples import CarriageSamples
 from .carriage_spec import CarriageSpec
 from .chain_spec import ChainSpec
@@ -52,6 +53,7 @@ __all__ = (
     "ActuatorSpec",
     "Approval",
     "ApprovalRequest",
+    "CarriageBodySpec",
     "CarriageSamples",
     "CarriageSpec",
     "ChainSpec",

@@ -7,7 +7,7 @@ from attrs import define as _attrs_define
 
 if TYPE_CHECKING:
     from ..models.actuator_spec import ActuatorSpec
-    from ..models.carriage_spec import CarriageSpec
+    from ..models.carriage_body_spec import CarriageBodySpec
     from ..models.link_spec import LinkSpec
 
 
@@ -28,7 +28,7 @@ class ChainSpec:
         zeta_min (float): Lower carriage travel limit (m).
         zeta_max (float): Upper carriage travel limit (m), > `zeta_min`.
         zeta_lock (float): Carriage position when used as a 3RRR (m), within [zeta_min, zeta_max].
-        carriage (CarriageSpec): Point-mass carriage (chain body j = 0).
+        carriage (CarriageBodySpec): Point-mass carriage (chain body j = 0).
         link1 (LinkSpec): A link: mass, centre-of-mass distance from its first joint along the link, inertia about the
             CoM.
         link2 (LinkSpec): A link: mass, centre-of-mass distance from its first joint along the link, inertia about the
@@ -46,7 +46,7 @@ class ChainSpec:
     zeta_min: float
     zeta_max: float
     zeta_lock: float
-    carriage: CarriageSpec
+    carriage: CarriageBodySpec
     link1: LinkSpec
     link2: LinkSpec
     revolute_actuator: ActuatorSpec
@@ -107,7 +107,7 @@ class ChainSpec:
     @classmethod
     def from_dict(cls, src_dict: Mapping[str, Any]) -> Self:
         from ..models.actuator_spec import ActuatorSpec
-        from ..models.carriage_spec import CarriageSpec
+        from ..models.carriage_body_spec import CarriageBodySpec
         from ..models.link_spec import LinkSpec
 
         d = dict(src_dict)
@@ -129,7 +129,7 @@ class ChainSpec:
 
         zeta_lock = d.pop("zeta_lock")
 
-        carriage = CarriageSpec.from_dict(d.pop("carriage"))
+        carriage = CarriageBodySpec.from_dict(d.pop("carriage"))
 
         link1 = LinkSpec.from_dict(d.pop("link1"))
 

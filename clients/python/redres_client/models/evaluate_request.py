@@ -27,7 +27,7 @@ class EvaluateRequest:
 
     Attributes:
         task (TaskSpec): A task as written in `task.default.json`: exactly one of `waypoints` or `samples`.
-        carriage (CarriageSpec): Point-mass carriage (chain body j = 0).
+        carriage (CarriageSpec): A carriage trajectory as written in JSON: exactly one of `quintic` or `samples`.
         robot (None | RobotSpec | Unset):
         settings (None | Settings | Unset):
     """
