@@ -91,8 +91,10 @@ async fn bench_evaluate(conns: usize, secs: f64) {
 }
 
 async fn bench_latency(n: usize) {
-    let mut cfg = Config::default();
-    cfg.workers = Some(1);
+    let cfg = Config {
+        workers: Some(1),
+        ..Config::default()
+    };
     let (base, _d) = server(cfg).await;
     let body = json!({"task": {"sample_period": 0.01, "waypoints": [
         {"t": 0.0, "pose": [0.08, 0.0, 0.0]}, {"t": 0.2, "pose": [0.08, -0.02, 0.01]}]},
@@ -135,9 +137,11 @@ async fn bench_latency(n: usize) {
 }
 
 async fn bench_overload(n: usize) {
-    let mut cfg = Config::default();
-    cfg.workers = Some(1);
-    cfg.queue_capacity = 2;
+    let cfg = Config {
+        workers: Some(1),
+        queue_capacity: 2,
+        ..Config::default()
+    };
     let (base, _d) = server(cfg).await;
     let task: Value = serde_json::from_str(redres_model::robot::DEFAULT_TASK_JSON).unwrap();
     let body = Arc::new(json!({"task": task, "strategy": "direct_global",

@@ -42,8 +42,10 @@ pub fn tokens_env() -> String {
 
 /// A test configuration: every role's token, `workers` solver threads.
 pub fn config(workers: usize) -> Config {
-    let mut c = Config::default();
-    c.workers = Some(workers);
+    let mut c = Config {
+        workers: Some(workers),
+        ..Config::default()
+    };
     let env = tokens_env();
     c.apply_env(|k| (k == "REDRES_TOKENS").then(|| env.clone()))
         .unwrap();
