@@ -264,3 +264,37 @@ pub trait JobStore: Send + Sync + 'static {
     /// Close connections (graceful shutdown).
     async fn close(&self);
 }
+
+/// Milliseconds since the Unix epoch, as both SQL backends store times.
+pub(crate) fn to_ms(t: OffsetDateTime) -> i64 {
+    (t.unix_timestamp_nanos() / 1_000_000) as i64
+}
+
+/// Inverse of [`to_ms`] (the epoch for an out-of-range value).
+pub(crate) fn from_ms(ms: i64) -> OffsetDateTime {
+    OffsetDateTime::from_unix_timestamp_nanos(ms as i128 * 1_000_000)
+        .unwrap_or(OffsetDateTime::UNIX_EPOCH)
+}
+
+/// A duration in whole milliseconds, saturating.
+pub(crate) fn dur_ms(d: Duration) -> i64 {
+    d.as_millis().min(i64::MAX as u128) as i64
+}
+
+/// An sqlx error as a store error: pool/IO trouble is `Unavailable` (retryable), the rest `Backend`.
+pub(crate) fn backend(e: sqlx::Error) -> StoreError {
+    match e {
+        sqlx::Error::PoolTimedOut | sqlx::Error::PoolClosed | sqlx::Error::Io(_) => {
+            StoreError::Unavailable(e.to_string())
+        }
+        other => StoreError::Backend(other.to_string()),
+    }
+}
+
+/// A stored row that cannot be read back.
+pub(crate) fn corrupt(id: &str, m: impl std::fmt::Display) -> StoreError {
+    StoreError::Corrupt {
+        id: id.to_string(),
+        message: m.to_string(),
+    }
+}

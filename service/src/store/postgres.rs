@@ -26,8 +26,8 @@ use time::OffsetDateTime;
 use uuid::Uuid;
 
 use super::{
-    ApproveOutcome, CancelOutcome, Claimed, Inserted, JobRecord, JobStore, ListQuery, NewJob,
-    Outcome, Recovery, StoreError, StoreResult,
+    backend, corrupt, dur_ms, from_ms, to_ms, ApproveOutcome, CancelOutcome, Claimed, Inserted,
+    JobRecord, JobStore, ListQuery, NewJob, Outcome, Recovery, StoreError, StoreResult,
 };
 
 /// Columns of a [`JobRecord`] (everything but the request and the plan).
@@ -43,35 +43,6 @@ const NOW: &str = "(EXTRACT(EPOCH FROM clock_timestamp()) * 1000)::BIGINT";
 pub struct PostgresStore {
     pool: PgPool,
     exclusive: bool,
-}
-
-fn to_ms(t: OffsetDateTime) -> i64 {
-    (t.unix_timestamp_nanos() / 1_000_000) as i64
-}
-
-fn from_ms(ms: i64) -> OffsetDateTime {
-    OffsetDateTime::from_unix_timestamp_nanos(ms as i128 * 1_000_000)
-        .unwrap_or(OffsetDateTime::UNIX_EPOCH)
-}
-
-fn dur_ms(d: Duration) -> i64 {
-    d.as_millis().min(i64::MAX as u128) as i64
-}
-
-fn backend(e: sqlx::Error) -> StoreError {
-    match e {
-        sqlx::Error::PoolTimedOut | sqlx::Error::PoolClosed | sqlx::Error::Io(_) => {
-            StoreError::Unavailable(e.to_string())
-        }
-        other => StoreError::Backend(other.to_string()),
-    }
-}
-
-fn corrupt(id: &str, m: impl std::fmt::Display) -> StoreError {
-    StoreError::Corrupt {
-        id: id.to_string(),
-        message: m.to_string(),
-    }
 }
 
 fn record(row: &PgRow) -> StoreResult<JobRecord> {
