@@ -30,7 +30,7 @@ pub fn sym3_eigenvalues(s: &Matrix3<f64>) -> [f64; 3] {
     match smith(s) {
         Smith::Repeated(q) => [q; 3],
         Smith::Nan => [f64::NAN; 3],
-        Smith::Close => sym3_eigenvalues_iterative(s),
+        Smith::Close { .. } => sym3_eigenvalues_iterative(s),
         Smith::Spread { q, p, r } => {
             let phi = r.acos() / 3.0;
             let hi = q + 2.0 * p * phi.cos();
@@ -47,8 +47,9 @@ enum Smith {
     Repeated(f64),
     /// Some entry is NaN.
     Nan,
-    /// Two eigenvalues nearly coincide (|r| > 1 − 1e-6): the closed form loses digits.
-    Close,
+    /// Two eigenvalues nearly coincide (|r| > 1 − 1e-6): the closed form loses digits for
+    /// that pair (r → 1: the two smallest; r → −1: the two largest), not for the third.
+    Close { q: f64, p: f64, r: f64 },
     /// Eigenvalues q + 2p·cos(acos(r)/3 + 2πk/3), k = 0, 1, 2.
     Spread { q: f64, p: f64, r: f64 },
 }
@@ -73,7 +74,7 @@ fn smith(s: &Matrix3<f64>) -> Smith {
         return Smith::Nan;
     }
     if r.abs() > 1.0 - 1e-6 {
-        return Smith::Close;
+        return Smith::Close { q, p, r };
     }
     Smith::Spread { q, p, r }
 }
@@ -94,17 +95,25 @@ fn sym3_eigenvalues_iterative(s: &Matrix3<f64>) -> [f64; 3] {
 
 /// Largest eigenvalue of a symmetric 3×3 matrix: [`sym3_eigenvalues`]`(s)[2]` to round-off,
 /// without computing the other two and without trigonometry ([`cos_third_acos`]).
+///
+/// Where the two *smallest* eigenvalues nearly coincide (r → 1) the largest one is still
+/// well-conditioned in the closed form: c = cos(acos(r)/3) → 1 is a simple root of 4c³ − 3c = r
+/// (slope 9), so an error δr in r moves λ_max by only 2p·δr/9. Only where the two *largest*
+/// coincide (r → −1, c → ½, a double root) does it take the iterative solver. Symmetric
+/// configurations of the machine (the home pose, where x and y are alike) sit on the first
+/// case, so this keeps them off the slow path.
 #[inline]
 pub fn sym3_max_eigenvalue(s: &Matrix3<f64>) -> f64 {
     match smith(s) {
         Smith::Repeated(q) => q,
         Smith::Nan => f64::NAN,
-        Smith::Close => sym3_eigenvalues_iterative(s)[2],
+        Smith::Close { q, p, r } if r > 0.0 => q + 2.0 * p * cos_third_acos(r.min(1.0)),
+        Smith::Close { .. } => sym3_eigenvalues_iterative(s)[2],
         Smith::Spread { q, p, r } => q + 2.0 * p * cos_third_acos(r),
     }
 }
 
-/// cos(acos(r)/3) for r in [−1 + 1e-6, 1 − 1e-6] (Smith's spread case), without trigonometry:
+/// cos(acos(r)/3) for r in [−1 + 1e-6, 1] (Smith's spread case, and r → 1), without trigonometry:
 /// the largest root c ∈ [½, 1] of the triple-angle identity 4c³ − 3c = r, by two Halley steps
 /// from a cubic in √(1 + r) fitted to it (error below 1.5e-4; Halley's cubic convergence then
 /// gives round-off: relative 1e-16, up to 1e-14 as r → −1 where the root is nearly double and

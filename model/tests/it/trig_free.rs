@@ -180,6 +180,8 @@ fn adjugate_inverse_equals_nalgebra_and_largest_eigenvalue_equals_the_full_spect
             -1.0 + 1e-6 + (2.0 - 2e-6) * t,
             -1.0 + 1e-6 + 1e-3 * t,
             1.0 - 1e-6 - 1e-3 * t,
+            // r → 1, where sym3_max_eigenvalue also takes it (the two smallest coincide)
+            1.0 - 1e-6 * t,
         ] {
             // both are round-off from the root, which is as sensitive to r as
             // 1/(dr/dc) = 1/(12c² − 3) (→ ∞ at the double root c = ½, r = −1)
@@ -192,13 +194,45 @@ fn adjugate_inverse_equals_nalgebra_and_largest_eigenvalue_equals_the_full_spect
         worst <= 1.0,
         "cos(acos(r)/3) off by {worst} × its tolerance"
     );
-    // and the special cases: repeated, nearly repeated (the iterative branch), NaN
+    // and the special cases: repeated, nearly repeated (r → ±1), NaN
     for s in [
         Matrix3::identity() * 2.0,
         Matrix3::from_diagonal(&[1.0, 1.0 + 1e-9, 3.0].into()),
         Matrix3::from_diagonal(&[1.0, 3.0, 3.0 + 1e-9].into()),
     ] {
-        assert_eq!(sym3_max_eigenvalue(&s), sym3_eigenvalues(&s)[2]);
+        let (fast, full) = (sym3_max_eigenvalue(&s), sym3_eigenvalues(&s)[2]);
+        assert!(
+            (fast - full).abs() <= 2.0 * f64::EPSILON * full,
+            "{fast} vs {full}"
+        );
+    }
+    // nearly repeated pairs in general position: Q·diag(λ)·Qᵀ with a random rotation Q, the
+    // smallest two (closed form, r → 1) or the largest two (iterative, r → −1) within 1e-12..1e-6
+    // of each other, against nalgebra's symmetric eigensolver of the same matrix
+    let mut rng = Rng(7);
+    for case in 0..4000 {
+        let q = nalgebra::Rotation3::from_euler_angles(
+            rng.range(-3.0, 3.0),
+            rng.range(-1.5, 1.5),
+            rng.range(-3.0, 3.0),
+        )
+        .into_inner();
+        let base = 10f64.powf(rng.range(-3.0, 3.0));
+        let gap = 10f64.powf(rng.range(-12.0, -6.0));
+        let far = base * rng.range(1.5, 20.0);
+        let lambda = if case % 2 == 0 {
+            [base, base * (1.0 + gap), far]
+        } else {
+            [base / 20.0, base, base * (1.0 + gap)]
+        };
+        let s = q * Matrix3::from_diagonal(&lambda.into()) * q.transpose();
+        let s = (s + s.transpose()) * 0.5;
+        let reference = nalgebra::SymmetricEigen::new(s).eigenvalues.max();
+        let fast = sym3_max_eigenvalue(&s);
+        assert!(
+            (fast - reference).abs() <= 1e-14 * reference,
+            "case {case}: λ_max {fast} vs {reference} (λ = {lambda:?})"
+        );
     }
     let mut bad = Matrix3::identity();
     bad[(0, 1)] = f64::NAN;
