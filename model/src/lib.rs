@@ -33,6 +33,7 @@ pub mod metrics;
 pub mod num;
 pub mod plan;
 pub mod robot;
+pub mod rows;
 pub mod settings;
 pub mod strategies;
 pub mod task;
@@ -42,6 +43,7 @@ pub use control::{SolveControl, StopReason};
 pub use error::{Document, ModelError, Result};
 pub use plan::{Plan, SolverReport, SolverStatus, Strategy, Violation, ViolationKind};
 pub use robot::{Robot, RobotSpec};
+pub use rows::Rows;
 pub use settings::{Settings, SettingsSpec};
 pub use task::{Task, TaskSpec};
 

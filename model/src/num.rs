@@ -27,11 +27,3 @@ pub fn de_rows<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<[f64; 3]>, D::Erro
         .map(|r| r.map(nan))
         .collect())
 }
-
-/// `[[number | null]]` → `Vec<Vec<f64>>`.
-pub fn de_vecs<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<f64>>, D::Error> {
-    Ok(Vec::<Vec<Option<f64>>>::deserialize(d)?
-        .into_iter()
-        .map(|r| r.into_iter().map(nan).collect())
-        .collect())
-}

@@ -6,6 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::rows::Rows;
+
 /// Which strategy produced a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
@@ -328,17 +330,14 @@ pub struct Plan {
     #[cfg_attr(feature = "openapi", schema(value_type = Option<f64>, required = true))]
     pub cost: f64,
     /// Actuator torques τ = T·τ_g (N·m), `[N+1][n]`.
-    #[serde(deserialize_with = "crate::num::de_vecs")]
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<Option<f64>>>, required = true))]
-    pub torque: Vec<Vec<f64>>,
+    pub torque: Rows,
     /// Predicted motor currents, mechanism part (A), `[N+1][n]`.
-    #[serde(deserialize_with = "crate::num::de_vecs")]
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<Option<f64>>>, required = true))]
-    pub current: Vec<Vec<f64>>,
+    pub current: Rows,
     /// Predicted motor currents, rotor-inertia part (A), `[N+1][n]`.
-    #[serde(deserialize_with = "crate::num::de_vecs")]
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<Option<f64>>>, required = true))]
-    pub current_rotor: Vec<Vec<f64>>,
+    pub current_rotor: Rows,
     /// Two-stage only: the stage-1 reference ζᴿ (m), `[N+1][3]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_zeta: Option<Vec<[f64; 3]>>,

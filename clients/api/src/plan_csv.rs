@@ -59,7 +59,7 @@ fn plan_columns(plan: &Plan) -> Vec<Column<'_>> {
     if let Some(r) = &plan.reference_zeta {
         three(&mut cols, chains("reference_zeta", "m"), r);
     }
-    let n_inputs = plan.torque.first().map_or(0, Vec::len);
+    let n_inputs = plan.torque.width();
     for (what, unit, rows) in [
         ("torque", "N*m", &plan.torque),
         ("current", "A", &plan.current),

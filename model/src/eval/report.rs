@@ -6,6 +6,7 @@ use crate::carriage::Carriage;
 use crate::kinematics::chain_angles;
 use crate::plan::{MetricSummary, MetricTraces, Plan, SolverReport};
 use crate::robot::Robot;
+use crate::rows::Rows;
 use crate::settings::{CurrentCheck, Settings};
 use crate::task::Task;
 
@@ -223,9 +224,9 @@ impl Evaluator<'_> {
             summary: MetricSummary::default(),
             phi6: f64::NAN,
             cost: f64::NAN,
-            torque: vec![vec![f64::NAN; ni]; n],
-            current: vec![vec![f64::NAN; ni]; n],
-            current_rotor: vec![vec![f64::NAN; ni]; n],
+            torque: Rows::filled(n, ni, f64::NAN),
+            current: Rows::filled(n, ni, f64::NAN),
+            current_rotor: Rows::filled(n, ni, f64::NAN),
             reference_zeta: None,
             solver: SolverReport::evaluated(0.0),
         }
