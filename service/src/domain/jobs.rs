@@ -217,7 +217,17 @@ pub fn solve(job: &ValidJob, ctl: &SolveControl) -> Result<Solved, JobError> {
 pub fn evaluate(inputs: &Inputs, carriage: &CarriageSpec) -> Result<Vec<u8>, JobError> {
     let carriage = Carriage::from_spec(carriage, &inputs.task)?;
     let plan = redres_model::evaluate(&inputs.robot, &inputs.task, &carriage, &inputs.settings)?;
-    serde_json::to_vec(&plan).map_err(|e| JobError::Internal(e.to_string()))
+    plan_json(&plan).map_err(|e| JobError::Internal(e.to_string()))
+}
+
+/// The JSON bytes of a plan, as `POST /v1/evaluate` answers it (serde_json's text, so every
+/// float round-trips exactly). The buffer is sized for the plan up front, about 1 kB a sample
+/// (the default task's 261-sample plan is 237 kB): grown by doubling instead, it was reallocated
+/// and copied some fifteen times on the way.
+pub fn plan_json(plan: &Plan) -> serde_json::Result<Vec<u8>> {
+    let mut out = Vec::with_capacity(1024 * plan.t.len() + 4096);
+    serde_json::to_writer(&mut out, plan)?;
+    Ok(out)
 }
 
 /// What the results table needs of a plan, stored per job when it succeeds. Non-finite values
