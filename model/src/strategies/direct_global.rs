@@ -20,7 +20,7 @@ use crate::robot::Robot;
 use crate::settings::Settings;
 use crate::task::{quintic, Task};
 
-use super::optim::differential_evolution;
+use super::optim::{differential_evolution, OptimResult};
 use super::qn::projected_bfgs;
 
 /// Plan by the direct global strategy.
@@ -29,6 +29,21 @@ pub fn direct_global(
     task: &Task,
     settings: &Settings,
     ctl: &SolveControl,
+) -> Result<Plan> {
+    direct_global_from(robot, task, settings, ctl, None)
+}
+
+/// [`direct_global`], or, given `warm` = six end values [ζᴵ₁..ζᴵ₃, ζᶠ₁..ζᶠ₃] (m), only its
+/// refinement started there (no global phase; the point is clamped into the travel box). A warm
+/// start finds the local optimum nearest `warm`, which is the global one only if `warm` lies
+/// in its basin: e.g. the optimum of a neighbouring point of a weight study
+/// (`examples/study_reuse.rs` measures how often it is).
+pub fn direct_global_from(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+    warm: Option<&[f64; 6]>,
 ) -> Result<Plan> {
     let start = Instant::now();
     let o = &settings.direct_global;
@@ -105,19 +120,32 @@ pub fn direct_global(
         mid[i] = 0.5 * (lo[i] + hi[i]);
     }
     let seeds = [[lock[0], lock[1], lock[2], lock[0], lock[1], lock[2]], mid];
-    let g = differential_evolution(
-        |x| cost(x, stride),
-        &lo,
-        &hi,
-        &seeds,
-        o.population,
-        o.generations,
-        global_budget.max(o.population as u64 * 2),
-        o.seed,
-        ctl,
-        |_| {},
-    )
-    .map_err(ModelError::Stopped)?;
+    let g = match warm {
+        None => differential_evolution(
+            |x| cost(x, stride),
+            &lo,
+            &hi,
+            &seeds,
+            o.population,
+            o.generations,
+            global_budget.max(o.population as u64 * 2),
+            o.seed,
+            ctl,
+            |_| {},
+        )
+        .map_err(ModelError::Stopped)?,
+        Some(w) => {
+            let x: [f64; 6] = std::array::from_fn(|i| w[i].clamp(lo[i], hi[i]));
+            OptimResult {
+                x,
+                f: f64::NAN,
+                evaluations: 0,
+                iterations: 0,
+                converged: false,
+                time_limit: false,
+            }
+        }
+    };
     let mut evaluations = g.evaluations;
     let mut iterations = g.iterations;
     let f_full = cost(&g.x, 1);
@@ -181,10 +209,22 @@ pub fn direct_global(
         x: Some(x.to_vec()),
         stage1: None,
         stage2: None,
-        message: Some(format!(
-            "differential evolution: {} generations, {} coarse evaluations (every {stride}th sample); projected BFGS: {} iterations, {} gradient evaluations",
-            g.iterations, g.evaluations, l_iterations, l_evaluations
-        ) + if time_limit { "; stopped by the time limit: the best point so far" } else { "" }),
+        message: Some(
+            if warm.is_some() {
+                "warm start at the given end values (no global phase)".to_string()
+            } else {
+                format!(
+                "differential evolution: {} generations, {} coarse evaluations (every {stride}th sample)",
+                g.iterations, g.evaluations
+            )
+            } + &format!(
+                "; projected BFGS: {l_iterations} iterations, {l_evaluations} gradient evaluations"
+            ) + if time_limit {
+                "; stopped by the time limit: the best point so far"
+            } else {
+                ""
+            },
+        ),
     };
     Ok(plan)
 }

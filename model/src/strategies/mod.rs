@@ -18,7 +18,7 @@ use crate::robot::Robot;
 use crate::settings::Settings;
 use crate::task::Task;
 
-pub use direct_global::direct_global;
+pub use direct_global::{direct_global, direct_global_from};
 pub use local::{local, local_reference, LocalRun};
 pub use two_stage::two_stage;
 

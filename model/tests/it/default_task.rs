@@ -163,6 +163,56 @@ fn direct_global_reaches_the_best_known_cost_from_eleven_seeds() {
     }
 }
 
+/// A warm start (a weight study's reuse of a neighbour's optimum, issue 13 item 6): started at
+/// the default weights' optimum, the refinement alone finds it again with a fraction of the
+/// evaluations; started at it under other weights, it finds a point at least as good as the cold
+/// solve of those weights; a start outside the travel is clamped into it.
+#[test]
+fn direct_global_warm_start_reaches_the_cold_optimum() {
+    use redres_model::strategies::direct_global_from;
+    let robot = common::default_robot();
+    let task = Task::default_task();
+    let ctl = SolveControl::new();
+    let cold = run(Strategy::DirectGlobal);
+    let x: [f64; 6] = std::array::from_fn(|i| cold.solver.x.as_ref().unwrap()[i]);
+    let again = direct_global_from(&robot, &task, &Settings::default(), &ctl, Some(&x)).unwrap();
+    assert!(
+        (again.cost - cold.cost).abs() <= 1e-9 * cold.cost.abs(),
+        "warm {} vs cold {}",
+        again.cost,
+        cold.cost
+    );
+    assert!(again.solver.evaluations * 5 < cold.solver.evaluations);
+    assert!(again
+        .solver
+        .message
+        .as_deref()
+        .unwrap()
+        .starts_with("warm start"));
+    // a neighbouring point of a study: other weights, started at the default weights' optimum
+    let mut spec = redres_model::SettingsSpec::default();
+    spec.weights.c1 *= 1.2;
+    spec.weights.c2 *= 0.9;
+    let other = Settings::from_spec(spec).unwrap();
+    let other_cold = plan(&robot, &task, Strategy::DirectGlobal, &other, &ctl).unwrap();
+    let other_warm = direct_global_from(&robot, &task, &other, &ctl, Some(&x)).unwrap();
+    assert!(
+        other_warm.cost >= other_cold.cost - 1e-6 * other_cold.cost.abs(),
+        "warm {} vs cold {}",
+        other_warm.cost,
+        other_cold.cost
+    );
+    assert!(other_warm.feasible, "{:?}", other_warm.violations);
+    // outside the travel: clamped into the box, still a feasible plan
+    let far = [10.0, -10.0, 10.0, -10.0, 10.0, -10.0];
+    let p = direct_global_from(&robot, &task, &Settings::default(), &ctl, Some(&far)).unwrap();
+    let px = p.solver.x.unwrap();
+    for i in 0..3 {
+        let ch = &robot.chains[i];
+        assert!(px[i] > ch.zeta_min && px[i] < ch.zeta_max, "{px:?}");
+    }
+}
+
 #[test]
 fn local_is_feasible_and_reproducible() {
     let p = run(Strategy::Local);
