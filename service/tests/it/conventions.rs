@@ -417,9 +417,12 @@ async fn plans_are_compressed_with_gzip_or_br_when_asked() {
 /// A direct_global search of 100 000 full-task evaluations on the default task (minutes in a
 /// debug build): 1 % of its budget, where the estimate of the time left starts, comes within
 /// seconds, and it is cancelled or stopped by the time limit long before its end.
+/// A direct_global search that runs for seconds on any machine: a large population keeps the
+/// differential evolution from converging early (with 16 members it converged in 0.49 s on a
+/// fast machine, inside a 0.5 s time limit meant to stop it).
 fn long_search() -> Value {
     json!({"task": default_task(), "strategy": "direct_global",
-        "settings": {"direct_global": {"max_evaluations": 100000, "population": 16,
+        "settings": {"direct_global": {"max_evaluations": 100000, "population": 400,
             "generations": 10000000, "coarse_stride": 1}}})
 }
 
