@@ -114,23 +114,26 @@ pub fn sym3_max_eigenvalue(s: &Matrix3<f64>) -> f64 {
 }
 
 /// cos(acos(r)/3) for r in [−1 + 1e-6, 1] (Smith's spread case, and r → 1), without trigonometry:
-/// the largest root c ∈ [½, 1] of the triple-angle identity 4c³ − 3c = r, by two Halley steps
-/// from a cubic in √(1 + r) fitted to it (error below 1.5e-4; Halley's cubic convergence then
-/// gives round-off: relative 1e-16, up to 1e-14 as r → −1 where the root is nearly double and
-/// cos(acos(r)/3) itself is as ill-conditioned). Tested against the libm form in
-/// `model/tests/it/trig_free.rs`.
+/// the largest root c ∈ [½, 1] of the triple-angle identity 4c³ − 3c = r, by one Halley step
+/// from a degree-6 polynomial in √(1 + r) fitted to it (least squares on a dense grid of
+/// √(1 + r) ∈ [1e-4, √2]; error below 4e-7). Halley's cubic convergence then gives round-off:
+/// relative 1e-16, up to 1e-14 as r → −1 where the root is nearly double and cos(acos(r)/3)
+/// itself is as ill-conditioned. The earlier form (a cubic fit, error 1.5e-4, and two Halley
+/// steps) had one more division in the chain: each largest eigenvalue is a latency chain of
+/// square roots and divisions, and there are three to five of them a sample. Tested against
+/// the libm form in `model/tests/it/trig_free.rs`.
 #[inline]
 pub fn cos_third_acos(r: f64) -> f64 {
     let s = (1.0 + r).sqrt();
-    let mut c = 0.5
-        + s * (0.406_810_377_899_377_1
-            + s * (-0.048_631_367_040_651_39 + s * 0.007_810_693_932_948_543));
-    for _ in 0..2 {
-        let f = (4.0 * c * c - 3.0) * c - r;
-        let fp = 12.0 * c * c - 3.0;
-        c -= 2.0 * f * fp / (2.0 * fp * fp - 24.0 * c * f);
-    }
-    c
+    let c = 0.5
+        + s * (0.408_241_009_132_205_35
+            + s * (-0.055_442_871_214_993_22
+                + s * (0.018_313_191_352_874_97
+                    + s * (-0.006_753_023_392_755_247
+                        + s * (0.001_953_135_644_333_948_5 + s * -0.000_286_082_989_594_188_1)))));
+    let f = (4.0 * c * c - 3.0) * c - r;
+    let fp = 12.0 * c * c - 3.0;
+    c - 2.0 * f * fp / (2.0 * fp * fp - 24.0 * c * f)
 }
 
 /// σ_max² of an R×3 matrix: the largest eigenvalue of XᵀX (only its upper triangle is formed).
