@@ -41,8 +41,8 @@ pub(super) enum Rule {
 #[inline(always)]
 fn reflect<const W: usize, const M: usize>(rows: &mut [[f64; W]; M], col: usize, first: usize) {
     let mut sq = 0.0;
-    for r in rows.iter().skip(first) {
-        sq += r[col] * r[col];
+    for r in first..M {
+        sq += rows[r][col] * rows[r][col];
     }
     if sq == 0.0 {
         return;
@@ -55,18 +55,18 @@ fn reflect<const W: usize, const M: usize>(rows: &mut [[f64; W]; M], col: usize,
     let beta = 1.0 / (sigma * (sigma + a0.abs()));
     for c in col + 1..W {
         let mut dot = v0 * rows[first][c];
-        for r in rows.iter().skip(first + 1) {
-            dot += r[col] * r[c];
+        for r in first + 1..M {
+            dot += rows[r][col] * rows[r][c];
         }
         let f = dot * beta;
         rows[first][c] -= f * v0;
-        for r in rows.iter_mut().skip(first + 1) {
-            r[c] -= f * r[col];
+        for r in first + 1..M {
+            rows[r][c] -= f * rows[r][col];
         }
     }
     rows[first][col] = alpha;
-    for r in rows.iter_mut().skip(first + 1) {
-        r[col] = 0.0;
+    for r in first + 1..M {
+        rows[r][col] = 0.0;
     }
 }
 
