@@ -15,16 +15,14 @@ use std::time::Instant;
 use redres_model::strategies::direct_global_from;
 use redres_model::{Robot, Settings, SettingsSpec, SolveControl, Task};
 
-/// The weights of point p: a Latin hypercube (seeded, deterministic), one stratum per point.
+#[path = "../tests/it/common.rs"]
+mod common;
+
+/// N points of a Latin hypercube in the unit cube (seeded, deterministic), one stratum per point
+/// along each axis; [`settings_for`] maps them to weights.
 fn lhs(n: usize, seed: u64) -> Vec<[f64; 3]> {
-    let mut state = seed;
-    let mut next = move || {
-        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = common::Rng(seed);
+    let mut next = move || rng.uniform();
     let mut dims: Vec<Vec<f64>> = (0..3)
         .map(|_| (0..n).map(|k| (k as f64 + next()) / n as f64).collect())
         .collect();

@@ -74,11 +74,6 @@ impl Rows {
     pub fn iter(&self) -> impl ExactSizeIterator<Item = &[f64]> + '_ {
         (0..self.rows).map(move |k| &self[k])
     }
-
-    /// Every entry, row after row.
-    pub fn as_flat(&self) -> &[f64] {
-        &self.data
-    }
 }
 
 impl Index<usize> for Rows {
