@@ -22,7 +22,12 @@ pub fn near_singular(s: &Sample, settings: &Settings) -> bool {
 
 /// |sin(βᵢ − θᵢ)| below `min_serial_sine`, NaN counting as below.
 fn serial_near(s: &Sample, settings: &Settings, i: usize) -> bool {
-    let sb = s.kin.chains[i].sin_bt.abs();
+    sine_near(s.kin.chains[i].sin_bt, settings)
+}
+
+/// |sin(βᵢ − θᵢ)| = |`sin_bt`| below `min_serial_sine`, NaN counting as below.
+fn sine_near(sin_bt: f64, settings: &Settings) -> bool {
+    let sb = sin_bt.abs();
     sb < settings.min_serial_sine || sb.is_nan()
 }
 
@@ -72,10 +77,21 @@ impl SingularityTracker {
             s.kin.chains[1].sin_bt,
             s.kin.chains[2].sin_bt,
         ];
+        self.observe_values(s.kin.det_a, sin_bt, s.cond_a, settings)
+    }
+
+    /// [`Self::observe`] given the sample's det A, sin(βᵢ − θᵢ) and κ(A′) alone (what it reads).
+    pub fn observe_values(
+        &mut self,
+        det_a: f64,
+        sin_bt: [f64; 3],
+        cond_a: f64,
+        settings: &Settings,
+    ) -> Singular {
         let (par, ser) = match self.previous {
             None => (false, [false; 3]),
-            Some((det_a, prev)) => (
-                det_a * s.kin.det_a < 0.0,
+            Some((prev_det, prev)) => (
+                prev_det * det_a < 0.0,
                 [
                     prev[0] * sin_bt[0] < 0.0,
                     prev[1] * sin_bt[1] < 0.0,
@@ -83,17 +99,17 @@ impl SingularityTracker {
                 ],
             ),
         };
-        self.previous = Some((s.kin.det_a, sin_bt));
+        self.previous = Some((det_a, sin_bt));
         let parallel = if par {
             Some(ParallelCause::SignChange)
-        } else if s.cond_a > settings.max_condition {
+        } else if cond_a > settings.max_condition {
             Some(ParallelCause::Conditioning)
         } else {
             None
         };
         let mut serial = [false; 3];
         for i in 0..3 {
-            serial[i] = ser[i] || serial_near(s, settings, i);
+            serial[i] = ser[i] || sine_near(sin_bt[i], settings);
         }
         Singular { parallel, serial }
     }

@@ -17,6 +17,7 @@
 
 pub mod feasibility;
 pub mod grad;
+pub mod lanes;
 pub mod report;
 pub mod sample;
 
@@ -81,47 +82,204 @@ impl<'r> Evaluator<'r> {
     }
 
     /// Aggregated cost φ (model/docs/MODEL.md §5) of a trajectory given sample by sample through `zeta_at(k)
-    /// → (ζ, ζ̇, ζ̈)`, visiting every `stride`-th sample (and the last). −∞ when any visited sample
-    /// is singular (see [`SingularityTracker`]: between visited samples), unreachable or
-    /// outside the travel. Allocation-free.
-    pub fn cost<F>(&self, task: &Task, settings: &Settings, stride: usize, mut zeta_at: F) -> f64
+    /// → (ζ, ζ̇, ζ̈)`, visiting every `stride`-th sample (and the last), each exactly once and in
+    /// order. −∞ when any visited sample is singular (see [`SingularityTracker`]: between visited
+    /// samples), unreachable or outside the travel. Allocation-free.
+    ///
+    /// The redundant machine is evaluated [`lanes::W`] samples at a time ([`lanes`]), with the
+    /// same value to the bit as [`Self::cost_scalar`].
+    pub fn cost<F>(&self, task: &Task, settings: &Settings, stride: usize, zeta_at: F) -> f64
+    where
+        F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
+    {
+        if self.actuation.is_redundant() {
+            self.cost_lanes(task, settings, stride, zeta_at)
+        } else {
+            self.cost_scalar(task, settings, stride, zeta_at)
+        }
+    }
+
+    /// [`Self::cost`] evaluated one sample at a time: the reference the lane path is tested
+    /// against, and the 3RRR's path. Allocation-free.
+    pub fn cost_scalar<F>(
+        &self,
+        task: &Task,
+        settings: &Settings,
+        stride: usize,
+        mut zeta_at: F,
+    ) -> f64
     where
         F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
     {
         let n = task.len();
         let stride = stride.max(1);
-        let c = settings.weights.as_array();
-        let mut sums = [0.0; 5];
-        let mut count = 0usize;
-        let mut max_tau: f64 = 0.0;
+        let mut acc = CostSums::new();
         let mut tracker = SingularityTracker::new();
         let mut k = 0;
         let mut s = Sample::blank();
         loop {
             let (z, zd, zdd) = zeta_at(k);
-            let (pose, pd, pdd) = (&task.pose[k], &task.pose_dot[k], &task.pose_ddot[k]);
-            if self
-                .fill(pose, pd, pdd, &z, &zd, &zdd, false, &mut s)
-                .is_err()
-            {
+            if !self.cost_sample_scalar(
+                task,
+                settings,
+                k,
+                &z,
+                &zd,
+                &zdd,
+                &mut s,
+                &mut tracker,
+                &mut acc,
+            ) {
                 return f64::NEG_INFINITY;
             }
-            if tracker.observe(&s, settings).any() {
-                return f64::NEG_INFINITY;
-            }
-            for m in 0..5 {
-                sums[m] += s.phi[m];
-            }
-            count += 1;
-            max_tau = max_tau.max(-s.phi6(self.inputs()));
             if k + 1 >= n {
                 break;
             }
             k = (k + stride).min(n - 1);
         }
-        let mut phi = -c[5] * max_tau;
+        acc.cost(settings)
+    }
+
+    /// One visited sample of the cost pass by the scalar path: false when it is singular,
+    /// unreachable or outside the travel (the cost is then −∞).
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn cost_sample_scalar(
+        &self,
+        task: &Task,
+        settings: &Settings,
+        k: usize,
+        z: &[f64; 3],
+        zd: &[f64; 3],
+        zdd: &[f64; 3],
+        s: &mut Sample,
+        tracker: &mut SingularityTracker,
+        acc: &mut CostSums,
+    ) -> bool {
+        let (pose, pd, pdd) = (&task.pose[k], &task.pose_dot[k], &task.pose_ddot[k]);
+        if self.fill(pose, pd, pdd, z, zd, zdd, false, s).is_err() {
+            return false;
+        }
+        if tracker.observe(s, settings).any() {
+            return false;
+        }
+        acc.add(&s.phi, &s.torque[..self.inputs()]);
+        true
+    }
+
+    /// The lane path of [`Self::cost`] (redundant actuation).
+    fn cost_lanes<F>(&self, task: &Task, settings: &Settings, stride: usize, mut zeta_at: F) -> f64
+    where
+        F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
+    {
+        use lanes::{LaneIn, LaneOut, W};
+        let n = task.len();
+        let stride = stride.max(1);
+        let mut acc = CostSums::new();
+        let mut tracker = SingularityTracker::new();
+        let mut s = Sample::blank();
+        let mut input = LaneIn::zeros();
+        let mut out = LaneOut::blank();
+        let mut idx = [0usize; W];
+        let mut zs = [([0.0; 3], [0.0; 3], [0.0; 3]); W];
+        let mut k = 0;
+        let mut done = false;
+        while !done {
+            // the next (up to) W visited samples; a short last batch repeats its last sample
+            let mut m = 0;
+            while m < W && !done {
+                idx[m] = k;
+                zs[m] = zeta_at(k);
+                m += 1;
+                if k + 1 >= n {
+                    done = true;
+                } else {
+                    k = (k + stride).min(n - 1);
+                }
+            }
+            for l in 0..W {
+                let j = l.min(m - 1);
+                let (z, zd, zdd) = &zs[j];
+                let i = idx[j];
+                input.set(
+                    l,
+                    &task.pose[i],
+                    &task.pose_dot[i],
+                    &task.pose_ddot[i],
+                    z,
+                    zd,
+                    zdd,
+                );
+            }
+            self.lanes(&input, &mut out);
+            for l in 0..m {
+                if out.ok[l] {
+                    let sin_bt = [out.sin_bt[0].0[l], out.sin_bt[1].0[l], out.sin_bt[2].0[l]];
+                    if tracker
+                        .observe_values(out.det_a.0[l], sin_bt, out.cond_a.0[l], settings)
+                        .any()
+                    {
+                        return f64::NEG_INFINITY;
+                    }
+                    let phi: [f64; 5] = std::array::from_fn(|m| out.phi[m].0[l]);
+                    let torque: [f64; 6] = std::array::from_fn(|j| out.torque[j].0[l]);
+                    acc.add(&phi, &torque);
+                } else {
+                    let (z, zd, zdd) = &zs[l];
+                    if !self.cost_sample_scalar(
+                        task,
+                        settings,
+                        idx[l],
+                        z,
+                        zd,
+                        zdd,
+                        &mut s,
+                        &mut tracker,
+                        &mut acc,
+                    ) {
+                        return f64::NEG_INFINITY;
+                    }
+                }
+            }
+        }
+        acc.cost(settings)
+    }
+}
+
+/// The running sums of the cost pass: Σ φ1..φ5, the count of samples and max ‖τ‖∞.
+struct CostSums {
+    sums: [f64; 5],
+    count: usize,
+    max_tau: f64,
+}
+
+impl CostSums {
+    fn new() -> Self {
+        CostSums {
+            sums: [0.0; 5],
+            count: 0,
+            max_tau: 0.0,
+        }
+    }
+
+    /// One more sample: its φ1..φ5 and its n actuator torques.
+    #[inline]
+    fn add(&mut self, phi: &[f64; 5], torque: &[f64]) {
         for m in 0..5 {
-            phi += c[m] * sums[m] / count as f64;
+            self.sums[m] += phi[m];
+        }
+        self.count += 1;
+        // φ6 = −‖τ‖∞ at this sample (Sample::phi6)
+        let t = torque.iter().fold(0.0_f64, |m, t| m.max(t.abs()));
+        self.max_tau = self.max_tau.max(t);
+    }
+
+    /// φ = Σ c_k·mean(φ_k) − c6·max ‖τ‖∞, −∞ for NaN.
+    fn cost(&self, settings: &Settings) -> f64 {
+        let c = settings.weights.as_array();
+        let mut phi = -c[5] * self.max_tau;
+        for m in 0..5 {
+            phi += c[m] * self.sums[m] / self.count as f64;
         }
         if phi.is_nan() {
             f64::NEG_INFINITY

@@ -11,6 +11,7 @@ use crate::settings::{CurrentCheck, Settings};
 use crate::task::Task;
 
 use super::feasibility::Feasibility;
+use super::lanes::{LaneIn, LaneOut, W};
 use super::sample::Sample;
 use super::Evaluator;
 
@@ -110,28 +111,60 @@ impl Evaluator<'_> {
         let mut feasibility = Feasibility::new();
         let mut totals = Totals::new(self.inputs());
         let mut s = Sample::blank();
-        for k in 0..n {
-            let t = task.time(k);
-            let z = p.zeta[k];
-            if self.actuation.is_redundant() {
-                feasibility.check_travel(self.robot, k, t, &z);
-            }
-            match self.fill(
-                &task.pose[k],
-                &task.pose_dot[k],
-                &task.pose_ddot[k],
-                &z,
-                &p.zeta_dot[k],
-                &p.zeta_ddot[k],
-                true,
-                &mut s,
-            ) {
-                Ok(()) => {
-                    feasibility.check_singularities(&s, settings, k, t);
-                    totals.record(self.robot, &mut p, k, &s, settings);
+        // the redundant machine W samples at a time (lanes, bit for bit the scalar path), each
+        // lane the lanes hand back and the 3RRR by the scalar path
+        let redundant = self.actuation.is_redundant();
+        let mut input = LaneIn::zeros();
+        let mut out = LaneOut::blank();
+        let mut k0 = 0;
+        while k0 < n {
+            let m = if redundant { W.min(n - k0) } else { 1 };
+            if redundant {
+                for l in 0..W {
+                    let i = (k0 + l).min(n - 1);
+                    input.set(
+                        l,
+                        &task.pose[i],
+                        &task.pose_dot[i],
+                        &task.pose_ddot[i],
+                        &p.zeta[i],
+                        &p.zeta_dot[i],
+                        &p.zeta_ddot[i],
+                    );
                 }
-                Err(issue) => feasibility.sample_issue(issue, k, t, &p.pose[k]),
+                self.lanes_full(&input, &mut out);
             }
+            for l in 0..m {
+                let k = k0 + l;
+                let t = task.time(k);
+                let z = p.zeta[k];
+                if redundant {
+                    feasibility.check_travel(self.robot, k, t, &z);
+                }
+                let filled = if redundant && out.ok[l] {
+                    self.lane_sample(&out, l, &p.zeta_ddot[k], &mut s);
+                    Ok(())
+                } else {
+                    self.fill(
+                        &task.pose[k],
+                        &task.pose_dot[k],
+                        &task.pose_ddot[k],
+                        &z,
+                        &p.zeta_dot[k],
+                        &p.zeta_ddot[k],
+                        true,
+                        &mut s,
+                    )
+                };
+                match filled {
+                    Ok(()) => {
+                        feasibility.check_singularities(&s, settings, k, t);
+                        totals.record(self.robot, &mut p, k, &s, settings);
+                    }
+                    Err(issue) => feasibility.sample_issue(issue, k, t, &p.pose[k]),
+                }
+            }
+            k0 += m;
         }
         let ni = self.inputs();
         let mut max_current = vec![f64::NAN; ni];

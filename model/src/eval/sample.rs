@@ -52,7 +52,7 @@ pub struct Sample {
 
 impl Sample {
     /// Every quantity zero: a buffer to fill.
-    pub(super) fn blank() -> Sample {
+    pub fn blank() -> Sample {
         Sample {
             kin: Kinematics::default(),
             j: Mat36::zeros(),

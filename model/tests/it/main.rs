@@ -14,6 +14,7 @@ mod ddp_qp;
 mod default_task;
 mod derivatives;
 mod identities;
+mod lanes;
 mod metrics_closed_form;
 mod time_limit;
 mod trig_free;
