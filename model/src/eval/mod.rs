@@ -2,7 +2,8 @@
 //! the aggregated cost and the feasibility report (the pinocchio "Data" half of the split).
 //!
 //! An [`Evaluator`] is a borrowed [`Robot`] and its [`Actuation`]; it holds no buffers. Each
-//! sample's quantities are a fixed-size [`Sample`] on the stack, so [`Evaluator::sample`],
+//! sample's quantities are a fixed-size [`Sample`] (four samples': a [`lanes::LaneOut`]) on the
+//! stack, so [`Evaluator::sample`],
 //! [`Evaluator::local_phi`] and the cost pass [`Evaluator::cost`] allocate nothing and optimisers
 //! can call them thousands of times (a counting-allocator test proves it).
 //! [`Evaluator::plan`] allocates the [`crate::Plan`] it returns and fills it.
@@ -11,6 +12,10 @@
 //! - [`feasibility`]: the one singularity tracker (sign changes between samples and the
 //!   thresholds of the settings), used by the cost pass and the plan alike, and the plan's
 //!   violations.
+//! - [`lanes`]: the same sample evaluation over four samples at once (structure of arrays,
+//!   AVX where the CPU has it), bit for bit the scalar one; the cost pass and the plan of the
+//!   redundant machine run on it and hand the samples where the scalar path branches back to
+//!   [`sample`].
 //! - [`grad`]: the same sample evaluation generic over dual numbers, for exact derivatives of
 //!   φ_local and of the cost (the local scheme, `direct_global`'s refinement).
 //! - [`report`]: the plan: per-sample traces and the task aggregates (means, φ6, cost, currents).

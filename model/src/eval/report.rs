@@ -79,18 +79,20 @@ impl Totals {
         }
         self.max_cond_a = self.max_cond_a.max(s.cond_a);
         self.max_tau = self.max_tau.max(-s.phi6(ni));
-        for j in 0..ni {
-            p.torque[k][j] = s.torque[j];
-            p.current[k][j] = s.current[j];
-            p.current_rotor[k][j] = s.current_rotor[j];
-            let total = match settings.current_check {
-                CurrentCheck::Total => s.current[j] + s.current_rotor[j],
-                CurrentCheck::Mechanism => s.current[j],
+        p.torque[k].copy_from_slice(&s.torque[..ni]);
+        p.current[k].copy_from_slice(&s.current[..ni]);
+        p.current_rotor[k].copy_from_slice(&s.current_rotor[..ni]);
+        let total_too = settings.current_check == CurrentCheck::Total;
+        for (j, (peak, sq)) in self.peak.iter_mut().zip(self.sq.iter_mut()).enumerate() {
+            let total = if total_too {
+                s.current[j] + s.current_rotor[j]
+            } else {
+                s.current[j]
             };
-            if total.abs() > self.peak[j].0 {
-                self.peak[j] = (total.abs(), k);
+            if total.abs() > peak.0 {
+                *peak = (total.abs(), k);
             }
-            self.sq[j] += total * total;
+            *sq += total * total;
         }
     }
 }
