@@ -6,6 +6,11 @@
 //! of `cost` (allocation-free cost pass, 261 samples), `plan` (full evaluation → Plan),
 //! `direct_global`, `local`, `two_stage` (the strategies on the default task), `ddp` (stage-2
 //! box-DDP, the `ddp` bench's three 261-sample carriages, one solver).
+//!
+//! The evaluation and the local scheme take AVX paths on CPUs that have it; valgrind 3.19
+//! cannot decode some of their instructions (SIGILL in `local`, `two_stage`). Count those on a
+//! baseline build: `CARGO_TARGET_DIR=target/baseline RUSTFLAGS="--cfg redres_baseline" cargo
+//! build --release -p redres-model --example profile`.
 
 use std::hint::black_box;
 

@@ -76,6 +76,7 @@ fn cross<T: Real>(a: &[T; 2], b: &[T; 2]) -> T {
 /// Chain i's pose and rates (model/docs/MODEL.md §2–3) for ζᵢ (m), ζ̇ᵢ (m/s), ζ̈ᵢ (m/s²) at the
 /// platform state (X, Ẋ, Ẍ); `None` where the chain cannot close.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn chain_t<T: Real>(
     ch: &Chain,
     pose: &[f64; 3],
@@ -151,6 +152,7 @@ pub fn chain_t<T: Real>(
 /// at the real parts, then two Newton steps on det(S − λI) = 0 in `T` for exact first and second
 /// derivatives. Where the top eigenvalue is repeated (no derivative exists) the `f64` value is
 /// returned as a constant.
+#[inline(always)]
 fn lam_max<T: Real>(s: &[[T; 3]; 3]) -> T {
     let re = nalgebra::Matrix3::from_fn(|r, c| if r <= c { s[r][c].re() } else { s[c][r].re() });
     let l0 = metrics::sym3_max_eigenvalue(&re);
@@ -174,6 +176,7 @@ fn lam_max<T: Real>(s: &[[T; 3]; 3]) -> T {
 }
 
 /// Gram matrix XᵀX (3×3, upper triangle) of an R×3 matrix given by rows.
+#[inline(always)]
 fn gram<T: Real, const R: usize>(x: &[[T; 3]; R]) -> [[T; 3]; 3] {
     let mut g = [[T::cst(0.0); 3]; 3];
     for a in 0..3 {
@@ -189,7 +192,7 @@ fn gram<T: Real, const R: usize>(x: &[[T; 3]; R]) -> [[T; 3]; 3] {
 }
 
 /// Inertial wrench at the pivot w = Z·[a_p, ω̇] + N·[v_p, ω] given (sin φ, cos φ) (§4).
-#[inline]
+#[inline(always)]
 fn wrench<T: Real>(l: &Link, sn: T, cs: T, omega: T, acc: [T; 3]) -> [T; 3] {
     let ms = l.mass * l.com;
     let (cx, cy) = (sn * -ms, cs * ms);
@@ -205,6 +208,7 @@ fn wrench<T: Real>(l: &Link, sn: T, cs: T, omega: T, acc: [T; 3]) -> [T; 3] {
 /// redundant machine, from the three chain parts; `None` where the `f64` evaluation is −∞
 /// (singular by the thresholds of `settings`, A not invertible, outside the travel).
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn sample_terms<T: Real>(
     robot: &Robot,
     settings: &Settings,
@@ -427,6 +431,7 @@ pub fn sample_terms<T: Real>(
 }
 
 /// φ6 = −‖τ‖∞ with the derivative of the active entry (the largest |τⱼ| of the real parts).
+#[inline(always)]
 pub fn phi6<T: Real>(torque: &[T; 6]) -> T {
     let mut best = 0;
     for r in 1..6 {
@@ -439,6 +444,7 @@ pub fn phi6<T: Real>(torque: &[T; 6]) -> T {
 
 /// φ_local (model/docs/MODEL.md §5) in `T` from the chain parts: Σ c_k φ_k + c6·φ6.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub fn local_phi<T: Real>(
     robot: &Robot,
     settings: &Settings,
@@ -465,8 +471,64 @@ pub fn local_phi<T: Real>(
 /// rates ζ̇ (m/s), ζ̈ (m/s²) held fixed (the local scheme's backward-difference estimates), at
 /// the platform state (X, Ẋ, Ẍ); `None` where φ_local is −∞. One pass of second-order forward
 /// mode: each chain in one variable, lifted. The result's `h` is the full symmetric Hessian.
+///
+/// Compiled twice: for AVX, taken when the CPU has it (the second-order numbers' ten
+/// components are short arrays that wider registers serve better), and for the baseline. Both
+/// perform the same operations (nothing is fused), so they agree to the bit; a unit test
+/// checks it.
 #[allow(clippy::too_many_arguments)]
 pub fn local_phi_hessian(
+    robot: &Robot,
+    settings: &Settings,
+    pose: &[f64; 3],
+    pose_dot: &[f64; 3],
+    pose_ddot: &[f64; 3],
+    zeta: &[f64; 3],
+    zeta_dot: &[f64; 3],
+    zeta_ddot: &[f64; 3],
+) -> Option<D2<3>> {
+    #[cfg(all(target_arch = "x86_64", not(redres_baseline)))]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX, checked just above.
+            return unsafe {
+                local_phi_hessian_avx(
+                    robot, settings, pose, pose_dot, pose_ddot, zeta, zeta_dot, zeta_ddot,
+                )
+            };
+        }
+    }
+    local_phi_hessian_body(
+        robot, settings, pose, pose_dot, pose_ddot, zeta, zeta_dot, zeta_ddot,
+    )
+}
+
+/// [`local_phi_hessian`] with AVX enabled (no FMA).
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(all(target_arch = "x86_64", not(redres_baseline)))]
+#[target_feature(enable = "avx")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn local_phi_hessian_avx(
+    robot: &Robot,
+    settings: &Settings,
+    pose: &[f64; 3],
+    pose_dot: &[f64; 3],
+    pose_ddot: &[f64; 3],
+    zeta: &[f64; 3],
+    zeta_dot: &[f64; 3],
+    zeta_ddot: &[f64; 3],
+) -> Option<D2<3>> {
+    local_phi_hessian_body(
+        robot, settings, pose, pose_dot, pose_ddot, zeta, zeta_dot, zeta_ddot,
+    )
+}
+
+/// The body of [`local_phi_hessian`].
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn local_phi_hessian_body(
     robot: &Robot,
     settings: &Settings,
     pose: &[f64; 3],
@@ -653,5 +715,49 @@ where
         infeasible
     } else {
         (phi.v, phi.g)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The baseline build of [`local_phi_hessian`] against the dispatched one (AVX on CPUs
+    //! that have it), to the bit; `model/tests/it/derivatives.rs` checks the dispatched one
+    //! against central differences.
+    use super::*;
+
+    #[test]
+    fn the_baseline_build_equals_the_dispatched_one_to_the_bit() {
+        let robot = Robot::default_prototype();
+        let settings = Settings::default();
+        let mut state = 0x2545_F491_4F6C_DD1D_u64;
+        let mut next = |lo: f64, hi: f64| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let bits = |d: &D2<3>| {
+            let mut v = vec![d.v.to_bits()];
+            v.extend(d.g.map(f64::to_bits));
+            v.extend(d.h.iter().flatten().map(|x| x.to_bits()));
+            v
+        };
+        let mut some = 0;
+        for _ in 0..2_000 {
+            let pose = [next(-0.05, 0.15), next(-0.2, 0.05), next(-0.4, 0.4)];
+            let pd = [next(-0.5, 0.5), next(-0.5, 0.5), next(-2.0, 2.0)];
+            let pdd = [next(-5.0, 5.0), next(-5.0, 5.0), next(-20.0, 20.0)];
+            let z = [next(-0.2, 0.2), next(-0.2, 0.2), next(-0.2, 0.2)];
+            let zd = [next(-0.5, 0.5), next(-0.5, 0.5), next(-0.5, 0.5)];
+            let zdd = [next(-5.0, 5.0), next(-5.0, 5.0), next(-5.0, 5.0)];
+            let base = local_phi_hessian_body(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
+            let dispatched = local_phi_hessian(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
+            assert_eq!(base.is_some(), dispatched.is_some());
+            if let (Some(a), Some(b)) = (base, dispatched) {
+                assert_eq!(bits(&a), bits(&b));
+                some += 1;
+            }
+        }
+        assert!(some > 500, "{some} samples evaluated");
     }
 }

@@ -18,6 +18,9 @@
 //! the bit against [`Evaluator::cost_scalar`] on two robots, and each lane against the scalar
 //! sample.
 //!
+//! `RUSTFLAGS="--cfg redres_baseline"` builds without the AVX path (for valgrind 3.19, which
+//! cannot decode some AVX instructions, and to time the baseline).
+//!
 //! Only the redundant actuation has a lane path ([`super::Actuation::Locked`], the 3RRR
 //! baseline, is evaluated sample by sample). Everything is fixed-size on the stack.
 
@@ -429,7 +432,7 @@ impl Evaluator<'_> {
     /// else for the baseline (SSE2, two).
     #[inline]
     fn lanes_dispatch<const FULL: bool>(&self, x: &LaneIn, out: &mut LaneOut) {
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(target_arch = "x86_64", not(redres_baseline)))]
         {
             if std::arch::is_x86_feature_detected!("avx") {
                 // SAFETY: the CPU has AVX, checked just above.
@@ -444,7 +447,7 @@ impl Evaluator<'_> {
     ///
     /// # Safety
     /// The CPU must have AVX.
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", not(redres_baseline)))]
     #[target_feature(enable = "avx")]
     unsafe fn lanes_avx<const FULL: bool>(&self, x: &LaneIn, out: &mut LaneOut) {
         self.lanes_core::<FULL>(x, out)
