@@ -729,13 +729,7 @@ mod tests {
     fn the_baseline_build_equals_the_dispatched_one_to_the_bit() {
         let robot = Robot::default_prototype();
         let settings = Settings::default();
-        let mut state = 0x2545_F491_4F6C_DD1D_u64;
-        let mut next = |lo: f64, hi: f64| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut rng = crate::eval::testing::Lcg(0x2545_F491_4F6C_DD1D);
         let bits = |d: &D2<3>| {
             let mut v = vec![d.v.to_bits()];
             v.extend(d.g.map(f64::to_bits));
@@ -744,12 +738,7 @@ mod tests {
         };
         let mut some = 0;
         for _ in 0..2_000 {
-            let pose = [next(-0.05, 0.15), next(-0.2, 0.05), next(-0.4, 0.4)];
-            let pd = [next(-0.5, 0.5), next(-0.5, 0.5), next(-2.0, 2.0)];
-            let pdd = [next(-5.0, 5.0), next(-5.0, 5.0), next(-20.0, 20.0)];
-            let z = [next(-0.2, 0.2), next(-0.2, 0.2), next(-0.2, 0.2)];
-            let zd = [next(-0.5, 0.5), next(-0.5, 0.5), next(-0.5, 0.5)];
-            let zdd = [next(-5.0, 5.0), next(-5.0, 5.0), next(-5.0, 5.0)];
+            let [pose, pd, pdd, z, zd, zdd] = rng.state();
             let base = local_phi_hessian_body(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
             let dispatched = local_phi_hessian(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
             assert_eq!(base.is_some(), dispatched.is_some());

@@ -680,7 +680,8 @@ impl Evaluator<'_> {
         let s_inv = sigma_max_sq(&invn, &mut ok);
         let cond_a = kappa_from(s_a, s_inv);
         // φ2 (metrics::phi2)
-        let mut phi2 = ZERO;
+        // Σ of the barrier terms; φ2 is its negative
+        let mut sum2 = ZERO;
         for i in 0..3 {
             let c = &robot.chains[i];
             let d = ch[i].d;
@@ -689,11 +690,11 @@ impl Evaluator<'_> {
             let hi = c.l2 + c.l3 - d;
             and(&mut ok, lo.test(|v| v > 0.0));
             and(&mut ok, hi.test(|v| v > 0.0));
-            phi2 = phi2 + ((lt - d) * (lt - d) + 1.0 / lo + 1.0 / hi);
+            sum2 = sum2 + ((lt - d) * (lt - d) + 1.0 / lo + 1.0 / hi);
         }
         // φ3, φ4 (metrics::phi3, phi4)
         let mut phi3 = ZERO;
-        let mut phi4 = ZERO;
+        let mut sum4 = ZERO; // φ4 = −Σ 1/|ζᵢ − ζ_s,i|
         for i in 0..3 {
             let c = &robot.chains[i];
             let z = x.zeta[i];
@@ -703,7 +704,7 @@ impl Evaluator<'_> {
                 + (x.pose[1] - c.guide_center.y) * c.guide_dir.y;
             let gap = (z - zs).abs();
             and(&mut ok, gap.test(|g| g != 0.0));
-            phi4 = phi4 + 1.0 / gap;
+            sum4 = sum4 + 1.0 / gap;
         }
         // φ5 (metrics::phi5, redundant): J_d = T·M·J⁺ = T·V·A
         let mut t = [0.0; 6];
@@ -733,9 +734,9 @@ impl Evaluator<'_> {
                 0.0
             }
         });
-        out.phi = [-cond_a, -phi2, phi3, -phi4, phi5];
+        out.phi = [-cond_a, -sum2, phi3, -sum4, phi5];
         out.cond_a = cond_a;
-        out.det_a = a[0][0] * c00 - a[0][1] * c01 + a[0][2] * c02;
+        out.det_a = det;
         out.sin_bt = [ch[0].sin_bt, ch[1].sin_bt, ch[2].sin_bt];
         if FULL {
             // κ(J) = κ(D^−½·A) (metrics::cond_j, redundant: D = b_θ² + b_ζ²)
@@ -818,23 +819,12 @@ mod tests {
     fn the_baseline_build_equals_the_dispatched_one_to_the_bit() {
         let robot = Robot::default_prototype();
         let ev = Evaluator::new(&robot, Actuation::Redundant);
-        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = |lo: f64, hi: f64| {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((state >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut rng = crate::eval::testing::Lcg(0x9E37_79B9_7F4A_7C15);
         let mut ok = 0;
         for _ in 0..500 {
             let mut x = LaneIn::zeros();
             for l in 0..W {
-                let pose = [next(-0.05, 0.15), next(-0.2, 0.05), next(-0.4, 0.4)];
-                let pd = [next(-0.5, 0.5), next(-0.5, 0.5), next(-2.0, 2.0)];
-                let pdd = [next(-5.0, 5.0), next(-5.0, 5.0), next(-20.0, 20.0)];
-                let z = [next(-0.2, 0.2), next(-0.2, 0.2), next(-0.2, 0.2)];
-                let zd = [next(-0.5, 0.5), next(-0.5, 0.5), next(-0.5, 0.5)];
-                let zdd = [next(-5.0, 5.0), next(-5.0, 5.0), next(-5.0, 5.0)];
+                let [pose, pd, pdd, z, zd, zdd] = rng.state();
                 x.set(l, &pose, &pd, &pdd, &z, &zd, &zdd);
             }
             let mut base = LaneOut::blank();

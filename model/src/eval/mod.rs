@@ -31,6 +31,44 @@ use crate::settings::Settings;
 use crate::task::Task;
 
 pub use feasibility::{Singular, SingularityTracker};
+
+#[cfg(test)]
+pub(crate) mod testing {
+    //! Random sample states for the unit tests that compare two builds of one evaluation.
+
+    /// A deterministic linear congruential generator.
+    pub struct Lcg(pub u64);
+
+    impl Lcg {
+        /// Uniform in [lo, hi).
+        pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
+        }
+
+        /// [X, Ẋ, Ẍ, ζ, ζ̇, ζ̈] around and a little beyond the default robot's workspace.
+        pub fn state(&mut self) -> [[f64; 3]; 6] {
+            let mut r = |lo: [f64; 3], hi: [f64; 3]| {
+                [
+                    self.range(lo[0], hi[0]),
+                    self.range(lo[1], hi[1]),
+                    self.range(lo[2], hi[2]),
+                ]
+            };
+            [
+                r([-0.05, -0.2, -0.4], [0.15, 0.05, 0.4]),
+                r([-0.5, -0.5, -2.0], [0.5, 0.5, 2.0]),
+                r([-5.0, -5.0, -20.0], [5.0, 5.0, 20.0]),
+                r([-0.2; 3], [0.2; 3]),
+                r([-0.5; 3], [0.5; 3]),
+                r([-5.0; 3], [5.0; 3]),
+            ]
+        }
+    }
+}
 pub use sample::{ChainPart, Sample, SampleIssue};
 
 /// Which inputs drive the machine.
