@@ -43,6 +43,14 @@ fn evaluate_path(c: &mut Criterion) {
     g.bench_function("plan_json", |b| {
         b.iter(|| black_box(plan_json(black_box(&plan)).unwrap()))
     });
+    // serde_json's own writer, which `plan_json` replaced: the same bytes (a test checks)
+    g.bench_function("plan_json_serde", |b| {
+        b.iter(|| {
+            let mut out = Vec::with_capacity(1024 * plan.t.len() + 4096);
+            serde_json::to_writer(&mut out, black_box(&plan)).unwrap();
+            black_box(out)
+        })
+    });
     g.bench_function("whole", |b| {
         b.iter(|| {
             let req: EvaluateRequest = serde_json::from_str(black_box(&text)).unwrap();

@@ -220,14 +220,15 @@ pub fn evaluate(inputs: &Inputs, carriage: &CarriageSpec) -> Result<Vec<u8>, Job
     plan_json(&plan).map_err(|e| JobError::Internal(e.to_string()))
 }
 
-/// The JSON bytes of a plan, as `POST /v1/evaluate` answers it (serde_json's text, so every
-/// float round-trips exactly). The buffer is sized for the plan up front, about 1 kB a sample
-/// (the default task's 261-sample plan is 237 kB): grown by doubling instead, it was reallocated
-/// and copied some fifteen times on the way.
+/// The JSON bytes of a plan, as `POST /v1/evaluate` answers it: serde_json's compact text, byte
+/// for byte, so every float round-trips exactly (written by [`json_text::to_vec`], which skips
+/// the float formatter for zeros). The buffer is sized for the plan up front, about 1 kB a
+/// sample (the default task's 261-sample plan is 237 kB): grown by doubling instead, it was
+/// reallocated and copied some fifteen times on the way.
+///
+/// [`json_text::to_vec`]: super::json_text::to_vec
 pub fn plan_json(plan: &Plan) -> serde_json::Result<Vec<u8>> {
-    let mut out = Vec::with_capacity(1024 * plan.t.len() + 4096);
-    serde_json::to_writer(&mut out, plan)?;
-    Ok(out)
+    super::json_text::to_vec(plan, 1024 * plan.t.len() + 4096)
 }
 
 /// What the results table needs of a plan, stored per job when it succeeds. Non-finite values
@@ -298,6 +299,26 @@ mod tests {
                 assert_eq!(f.detail, "robot.chains[1].l2: must be > 0 (got -0.1)");
             }
             other => panic!("{other:?}"),
+        }
+    }
+
+    /// The evaluate answer is serde_json's own text of the plan, byte for byte, on plans of
+    /// the default task with the carriages held (zeros) and moving.
+    #[test]
+    fn plan_json_is_serde_jsons_text() {
+        let task: TaskSpec = serde_json::from_str(redres_model::robot::DEFAULT_TASK_JSON).unwrap();
+        let inputs = validate_inputs(None, &task, None, None).unwrap();
+        for carriage in [
+            serde_json::json!({"quintic": {"initial": [0.0, 0.0, 0.0], "final": [0.0, 0.0, 0.0]}}),
+            serde_json::json!({"quintic": {"initial": [0.01, -0.02, 0.03], "final": [-0.04, 0.05, 0.0]}}),
+        ] {
+            let spec: CarriageSpec = serde_json::from_value(carriage).unwrap();
+            let c = Carriage::from_spec(&spec, &inputs.task).unwrap();
+            let plan =
+                redres_model::evaluate(&inputs.robot, &inputs.task, &c, &inputs.settings).unwrap();
+            let ours = plan_json(&plan).unwrap();
+            assert!(ours.len() > 200_000, "{} bytes", ours.len());
+            assert!(ours == serde_json::to_vec(&plan).unwrap());
         }
     }
 

@@ -8,6 +8,7 @@
 
 pub mod agent;
 pub mod jobs;
+pub mod json_text;
 pub mod studies;
 
 /// A field of the input is invalid: its path from the document root (`robot.chains[1].l2`) and
