@@ -463,6 +463,31 @@ impl Evaluator<'_> {
         zeta_ddot: &[f64; 3],
         s: &mut super::Sample,
     ) {
+        self.lane_sample_fields::<true>(out, l, zeta_ddot, s)
+    }
+
+    /// [`Self::lane_sample`] of the fields a plan reads ([`Evaluator::plan`]): the chain
+    /// points, d and sin(β−θ), the rates, det A, the torques and currents, φ1..φ5, κ(A′) and
+    /// κ(J). A, B, u(θ), u(β), J, M and τ_g are left as they were (the plan reads none of them,
+    /// and gathering them from the lanes was a third of this copy).
+    pub(crate) fn lane_sample_for_plan(
+        &self,
+        out: &LaneOut,
+        l: usize,
+        zeta_ddot: &[f64; 3],
+        s: &mut super::Sample,
+    ) {
+        self.lane_sample_fields::<false>(out, l, zeta_ddot, s)
+    }
+
+    #[inline(always)]
+    fn lane_sample_fields<const ALL: bool>(
+        &self,
+        out: &LaneOut,
+        l: usize,
+        zeta_ddot: &[f64; 3],
+        s: &mut super::Sample,
+    ) {
         use nalgebra::{Matrix3, Vector2};
         let f = &out.full;
         let v2 = |p: &[V; 2]| Vector2::new(p[0].0[l], p[1].0[l]);
@@ -471,26 +496,30 @@ impl Evaluator<'_> {
             cp.a = v2(&f.points[i][0]);
             cp.b = v2(&f.points[i][1]);
             cp.c = v2(&f.points[i][2]);
-            cp.rp = v2(&f.points[i][3]);
             cp.d = f.d[i].0[l];
             cp.theta = f64::NAN;
             cp.beta = f64::NAN;
             cp.sin_bt = out.sin_bt[i].0[l];
-            cp.u_theta = v2(&f.units[i][0]);
-            cp.u_beta = v2(&f.units[i][1]);
-            s.kin.b_theta[i] = f.b[0][i].0[l];
-            s.kin.b_zeta[i] = f.b[1][i].0[l];
+            if ALL {
+                cp.rp = v2(&f.points[i][3]);
+                cp.u_theta = v2(&f.units[i][0]);
+                cp.u_beta = v2(&f.units[i][1]);
+                s.kin.b_theta[i] = f.b[0][i].0[l];
+                s.kin.b_zeta[i] = f.b[1][i].0[l];
+            }
             let [td, bd, tdd, bdd] = f.rates[i];
             s.rates.theta_dot[i] = td.0[l];
             s.rates.beta_dot[i] = bd.0[l];
             s.rates.theta_ddot[i] = tdd.0[l];
             s.rates.beta_ddot[i] = bdd.0[l];
         }
-        s.kin.a = Matrix3::from_fn(|r, c| f.a[r][c].0[l]);
+        if ALL {
+            s.kin.a = Matrix3::from_fn(|r, c| f.a[r][c].0[l]);
+            s.j = crate::kinematics::Mat36::from_fn(|r, c| f.j[r][c].0[l]);
+            s.dynamics.m = crate::dynamics::Mat6::from_fn(|r, c| f.m[r][c].0[l]);
+            s.dynamics.tau_g = nalgebra::Vector6::from_fn(|r, _| f.tau_g[r].0[l]);
+        }
         s.kin.det_a = out.det_a.0[l];
-        s.j = crate::kinematics::Mat36::from_fn(|r, c| f.j[r][c].0[l]);
-        s.dynamics.m = crate::dynamics::Mat6::from_fn(|r, c| f.m[r][c].0[l]);
-        s.dynamics.tau_g = nalgebra::Vector6::from_fn(|r, _| f.tau_g[r].0[l]);
         s.torque = std::array::from_fn(|j| out.torque[j].0[l]);
         (s.current, s.current_rotor) =
             crate::dynamics::currents(self.robot, &s.torque, &s.rates.theta_ddot, zeta_ddot);

@@ -154,7 +154,7 @@ impl Evaluator<'_> {
                 }
                 let from_lanes = redundant && out.ok[l];
                 let filled = if from_lanes {
-                    self.lane_sample(&out, l, &p.zeta_ddot[k], &mut s);
+                    self.lane_sample_for_plan(&out, l, &p.zeta_ddot[k], &mut s);
                     Ok(())
                 } else {
                     self.fill(
