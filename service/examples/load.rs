@@ -16,16 +16,45 @@ use serde_json::{json, Value};
 
 const TOKEN: &str = "bench-planner";
 
-async fn server(mut cfg: Config) -> (String, tempfile::TempDir) {
+/// A server under test; dropping it does not stop it, [`Server::stop`] does (and drains its
+/// worker pool, so that no worker outlives the runtime when the tool exits).
+struct Server {
+    base: String,
+    stop: tokio::sync::oneshot::Sender<()>,
+    task: tokio::task::JoinHandle<()>,
+    _dir: tempfile::TempDir,
+}
+
+impl Server {
+    async fn stop(self) {
+        let _ = self.stop.send(());
+        let _ = self.task.await;
+    }
+}
+
+async fn server(mut cfg: Config) -> Server {
     let dir = tempfile::tempdir().unwrap();
     cfg.data_dir = dir.path().to_path_buf();
+    // at the end, requeue what still runs (the overload bench's long jobs) instead of waiting
+    cfg.shutdown_grace_s = 0.5;
     cfg.apply_env(|k| (k == "REDRES_TOKENS").then(|| format!("admin:{TOKEN}")))
         .unwrap();
     let state = AppState::open(cfg).await.unwrap();
     let l = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let base = format!("http://{}", l.local_addr().unwrap());
-    tokio::spawn(async move { serve(l, state, std::future::pending()).await });
-    (base, dir)
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let task = tokio::spawn(async move {
+        let _ = serve(l, state, async move {
+            let _ = stopped.await;
+        })
+        .await;
+    });
+    Server {
+        base,
+        stop,
+        task,
+        _dir: dir,
+    }
 }
 
 fn pct(v: &mut [f64], p: f64) -> f64 {
@@ -35,7 +64,8 @@ fn pct(v: &mut [f64], p: f64) -> f64 {
 }
 
 async fn bench_evaluate(conns: usize, secs: f64) {
-    let (base, _d) = server(Config::default()).await;
+    let srv = server(Config::default()).await;
+    let base = srv.base.clone();
     let task: Value = serde_json::from_str(redres_model::robot::DEFAULT_TASK_JSON).unwrap();
     let body = Arc::new(json!({"task": task,
         "carriage": {"quintic": {"initial": [0.0, 0.0, 0.0], "final": [0.0, 0.0, 0.0]}}}));
@@ -88,6 +118,7 @@ async fn bench_evaluate(conns: usize, secs: f64) {
         "evaluate: {conns} connections, {el:.1} s: {ok} x 200, {other} other -> {:.0} req/s",
         ok as f64 / el
     );
+    srv.stop().await;
 }
 
 async fn bench_latency(n: usize) {
@@ -95,7 +126,8 @@ async fn bench_latency(n: usize) {
         workers: Some(1),
         ..Config::default()
     };
-    let (base, _d) = server(cfg).await;
+    let srv = server(cfg).await;
+    let base = srv.base.clone();
     let body = json!({"task": {"sample_period": 0.01, "waypoints": [
         {"t": 0.0, "pose": [0.08, 0.0, 0.0]}, {"t": 0.2, "pose": [0.08, -0.02, 0.01]}]},
         "strategy": "non_redundant"});
@@ -134,6 +166,7 @@ async fn bench_latency(n: usize) {
     let med = pct(&mut lat, 0.5);
     let p90 = pct(&mut lat, 0.9);
     println!("submit-to-plan (non_redundant, 21 samples, polling): n={n} median {med:.2} ms, p90 {p90:.2} ms");
+    srv.stop().await;
 }
 
 async fn bench_overload(n: usize) {
@@ -142,7 +175,8 @@ async fn bench_overload(n: usize) {
         queue_capacity: 2,
         ..Config::default()
     };
-    let (base, _d) = server(cfg).await;
+    let srv = server(cfg).await;
+    let base = srv.base.clone();
     let task: Value = serde_json::from_str(redres_model::robot::DEFAULT_TASK_JSON).unwrap();
     let body = Arc::new(json!({"task": task, "strategy": "direct_global",
         "settings": {"direct_global": {"max_evaluations": 10000000, "population": 200, "generations": 100000}}}));
@@ -196,6 +230,7 @@ async fn bench_overload(n: usize) {
     println!(
         "overload: 8 connections, statuses {codes:?}; 429 latency p50 {p50:.3} ms, p99 {p99:.3} ms"
     );
+    srv.stop().await;
 }
 
 #[tokio::main]
