@@ -104,7 +104,12 @@ pub struct Config {
     pub max_job_samples: usize,
     /// Largest task (samples) of `POST /v1/evaluate` (`REDRES_MAX_EVALUATE_SAMPLES`).
     pub max_evaluate_samples: usize,
-    /// Evaluations computed at once; 0 = number of cores (`REDRES_EVALUATE_CONCURRENCY`).
+    /// Evaluations computed at once; 0 = twice the number of cores
+    /// (`REDRES_EVALUATE_CONCURRENCY`). A slot covers an evaluation's CPU part (decode, plan,
+    /// its JSON) and not its HTTP part (reading the body, writing the 237 kB answer), which
+    /// runs on the runtime's threads: with one slot a core the cores sat about 22 % idle under
+    /// the load tool while requests waited for a slot, with two a core they are busy
+    /// (BENCHMARKS.md).
     pub evaluate_concurrency: usize,
     /// How long `POST /v1/evaluate` waits for a free evaluation slot before it answers 429, ms
     /// (`REDRES_EVALUATE_WAIT_MS`; 0 = refuse at once). The wait is asynchronous: it holds no
@@ -479,10 +484,10 @@ impl Config {
         self.workers.unwrap_or_else(cores)
     }
 
-    /// Evaluations at once.
+    /// Evaluations at once: `evaluate_concurrency`, or twice the cores for 0.
     pub fn evaluate_slots(&self) -> usize {
         if self.evaluate_concurrency == 0 {
-            cores()
+            2 * cores()
         } else {
             self.evaluate_concurrency
         }
@@ -493,6 +498,14 @@ impl Config {
 mod tests {
     use super::*;
     use std::collections::HashMap;
+
+    #[test]
+    fn evaluate_slots_default_to_two_a_core() {
+        let mut c = Config::default();
+        assert_eq!(c.evaluate_slots(), 2 * cores());
+        c.evaluate_concurrency = 3;
+        assert_eq!(c.evaluate_slots(), 3);
+    }
 
     #[test]
     fn defaults_run_without_config() {
