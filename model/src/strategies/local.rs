@@ -184,8 +184,13 @@ fn grad_hess_exact(
     }
 }
 
-/// Negative semi-definite part of a symmetric 3×3 matrix.
+/// Negative semi-definite part of a symmetric 3×3 matrix: the matrix itself where it is
+/// negative definite (the usual case near the ridge the flow follows: one Cholesky factorisation
+/// tells), otherwise its eigen-decomposition with the positive eigenvalues set to zero.
 fn neg_part(h: &Matrix3<f64>) -> Matrix3<f64> {
+    if (-h).cholesky().is_some() {
+        return *h;
+    }
     match SymmetricEigen::try_new(*h, 1e-14, 200) {
         Some(e) => {
             let mut d = e.eigenvalues;
