@@ -455,6 +455,205 @@ impl<const N: usize> Mul for D2<N> {
     }
 }
 
+/// [`D2<3>`] packed for wide registers: `[v, g0, g1, g2 | h00, h01, h02, h11 | h12, h22, 0, 0]`,
+/// three aligned groups of four `f64`.
+///
+/// Why it exists: the local scheme's Hessian pass (92 % of the scheme before this type) is
+/// nothing but these numbers' arithmetic. [`D2<3>`] keeps a 3 × 3 Hessian array of which six
+/// entries are live, at strided places, so the compiler moves and multiplies them one or two
+/// at a time. Here every operation is a loop over 12 contiguous lanes plus, for products and
+/// the chain rule, six fixed gathers of gradient entries, which the compiler turns into
+/// whole-register arithmetic and shuffles. The two padding lanes hold no derivative and are
+/// never read.
+///
+/// Every operation performs [`D2<3>`]'s floating-point operations in [`D2<3>`]'s order, so the
+/// two agree to the bit (a unit test checks it on a long random expression).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+pub struct H3(pub [f64; 12]);
+
+/// Lane of x in [`H3`]'s upper-triangle slot p (4..10), first index: ∂x_j.
+const H3_J: [usize; 6] = [1, 1, 1, 2, 2, 3];
+/// The same, second index: ∂x_k (k ≥ j).
+const H3_K: [usize; 6] = [1, 2, 3, 2, 3, 3];
+/// [`H3`]'s lane of the Hessian's diagonal entry (j, j).
+const H3_DIAG: [usize; 3] = [4, 7, 9];
+
+impl H3 {
+    /// Variable j of 3 at value x.
+    #[inline(always)]
+    pub fn var(x: f64, j: usize) -> Self {
+        let mut r = [0.0; 12];
+        r[0] = x;
+        r[1 + j] = 1.0;
+        H3(r)
+    }
+
+    /// As [`D2<3>`] (the full symmetric Hessian filled in).
+    pub fn to_d2(&self) -> D2<3> {
+        let x = &self.0;
+        let mut h = [[0.0; 3]; 3];
+        for p in 0..6 {
+            let (j, k) = (H3_J[p] - 1, H3_K[p] - 1);
+            h[j][k] = x[4 + p];
+            h[k][j] = x[4 + p];
+        }
+        D2 {
+            v: x[0],
+            g: [x[1], x[2], x[3]],
+            h,
+        }
+    }
+}
+
+impl D2<1> {
+    /// A function of one variable as an [`H3`] in variable j (the others not entering).
+    #[inline(always)]
+    pub fn lift_h3(self, j: usize) -> H3 {
+        let mut r = [0.0; 12];
+        r[0] = self.v;
+        r[1 + j] = self.g[0];
+        r[H3_DIAG[j]] = self.h[0][0];
+        H3(r)
+    }
+}
+
+impl Real for H3 {
+    #[inline(always)]
+    fn cst(x: f64) -> Self {
+        let mut r = [0.0; 12];
+        r[0] = x;
+        H3(r)
+    }
+    #[inline(always)]
+    fn re(&self) -> f64 {
+        self.0[0]
+    }
+    #[inline(always)]
+    fn chain(self, f: f64, f1: f64, f2: f64) -> Self {
+        let x = &self.0;
+        let mut r = [0.0; 12];
+        for i in 0..12 {
+            r[i] = f1 * x[i];
+        }
+        r[0] = f;
+        for p in 0..6 {
+            r[4 + p] += f2 * x[H3_J[p]] * x[H3_K[p]];
+        }
+        H3(r)
+    }
+}
+
+impl Add for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn add(mut self, o: Self) -> Self {
+        self += o;
+        self
+    }
+}
+impl Sub for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(mut self, o: Self) -> Self {
+        self -= o;
+        self
+    }
+}
+impl Neg for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        self * -1.0
+    }
+}
+impl Add<f64> for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn add(mut self, o: f64) -> Self {
+        self.0[0] += o;
+        self
+    }
+}
+impl Sub<f64> for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(mut self, o: f64) -> Self {
+        self.0[0] -= o;
+        self
+    }
+}
+impl Mul<f64> for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(mut self, o: f64) -> Self {
+        self *= o;
+        self
+    }
+}
+impl Div<f64> for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: f64) -> Self {
+        let v = self.0[0] / o;
+        let mut r = self * (1.0 / o);
+        r.0[0] = v;
+        r
+    }
+}
+impl Div for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        let v = self.0[0] / o.0[0];
+        let mut r = self * o.recip();
+        r.0[0] = v;
+        r
+    }
+}
+impl AddAssign for H3 {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        for i in 0..12 {
+            self.0[i] += o.0[i];
+        }
+    }
+}
+impl SubAssign for H3 {
+    #[inline(always)]
+    fn sub_assign(&mut self, o: Self) {
+        for i in 0..12 {
+            self.0[i] -= o.0[i];
+        }
+    }
+}
+impl MulAssign<f64> for H3 {
+    #[inline(always)]
+    fn mul_assign(&mut self, o: f64) {
+        for i in 0..12 {
+            self.0[i] *= o;
+        }
+    }
+}
+impl Mul for H3 {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        let (a, b) = (&self.0, &o.0);
+        let (va, vb) = (a[0], b[0]);
+        let mut r = [0.0; 12];
+        for i in 0..12 {
+            r[i] = va * b[i] + vb * a[i];
+        }
+        r[0] = va * vb;
+        for p in 0..6 {
+            let (j, k) = (H3_J[p], H3_K[p]);
+            r[4 + p] = r[4 + p] + a[j] * b[k] + b[j] * a[k];
+        }
+        H3(r)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     //! Each elementary function against its closed-form derivatives.

@@ -4,8 +4,8 @@
 //! Why it exists: the local scheme needs ∇φ_local and its Hessian with respect to ζ at every
 //! sub-step, and `direct_global`'s refinement needs the gradient of the plan cost with respect to
 //! its six end values. This module is the one sample evaluation of [`super::sample`] written
-//! once more, generic over the scalar type ([`Real`]): instantiated with [`D2`] it gives the value,
-//! gradient and Hessian in one pass; with [`D1`] the value and gradient. The `f64` evaluation of
+//! once more, generic over the scalar type ([`Real`]): instantiated with [`D2`] (for three variables
+//! its packed form [`H3`]) it gives the value, gradient and Hessian in one pass; with [`D1`] the value and gradient. The `f64` evaluation of
 //! the rest of [`super`] is untouched (the generic code is a separate path, so it cannot slow
 //! it down); tests check the generic path at `f64` against it, and the derivatives against
 //! central differences.
@@ -23,10 +23,15 @@
 //!   that are exact: two steps make first and second order exact), so no derivative goes through
 //!   `acos` at a near-repeated spectrum.
 //!
+//! - M is never formed: φ5 needs only M·J⁺, which M's structure (a per-chain 2 × 2 block, the
+//!   rank-one rows of the links' coupling, and the sum of weighted outer products of the twist
+//!   rows) gives directly, with J·J⁺ = I replacing the products of J's rows with J⁺. A unit test
+//!   checks φ5 and the torques against the plain evaluation (which forms M) to round-off.
+//!
 //! Where the `f64` evaluation gives −∞ (unreachable, singular, outside the travel) these
 //! functions give `None`. Everything is fixed-size and allocation-free.
 
-use crate::autodiff::{Real, D1, D2};
+use crate::autodiff::{Real, D1, D2, H3};
 use crate::kinematics::rot;
 use crate::metrics;
 use crate::robot::{Chain, Link, Robot};
@@ -51,6 +56,7 @@ pub struct ChainT<T> {
 
 impl<T: Real> ChainT<T> {
     /// The same chain part with every scalar mapped by `f` (used to lift one-variable numbers).
+    #[inline(always)]
     pub fn map<U: Real>(&self, f: impl Fn(T) -> U) -> ChainT<U> {
         ChainT {
             rp: self.rp,
@@ -239,12 +245,26 @@ pub fn sample_terms<T: Real>(
         b_zeta[i] = (p.ub[0] * ch.guide_dir.x + p.ub[1] * ch.guide_dir.y) * ch.l3;
     }
     // A⁻¹ by the adjugate
-    let cof =
-        |r0: usize, r1: usize, c0: usize, c1: usize| a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0];
+    #[inline(always)]
+    fn minor<T: Real>(a: &[[T; 3]; 3], r0: usize, r1: usize, c0: usize, c1: usize) -> T {
+        a[r0][c0] * a[r1][c1] - a[r0][c1] * a[r1][c0]
+    }
     let adj = [
-        [cof(1, 2, 1, 2), -cof(0, 2, 1, 2), cof(0, 1, 1, 2)],
-        [-cof(1, 2, 0, 2), cof(0, 2, 0, 2), -cof(0, 1, 0, 2)],
-        [cof(1, 2, 0, 1), -cof(0, 2, 0, 1), cof(0, 1, 0, 1)],
+        [
+            minor(&a, 1, 2, 1, 2),
+            -minor(&a, 0, 2, 1, 2),
+            minor(&a, 0, 1, 1, 2),
+        ],
+        [
+            -minor(&a, 1, 2, 0, 2),
+            minor(&a, 0, 2, 0, 2),
+            -minor(&a, 0, 1, 0, 2),
+        ],
+        [
+            minor(&a, 1, 2, 0, 1),
+            -minor(&a, 0, 2, 0, 1),
+            minor(&a, 0, 1, 0, 1),
+        ],
     ];
     let det = a[0][0] * adj[0][0] + a[0][1] * adj[1][0] + a[0][2] * adj[2][0];
     if det.re() == 0.0 || !det.re().is_finite() {
@@ -303,10 +323,22 @@ pub fn sample_terms<T: Real>(
         }
         phi4 -= gap.recip();
     }
-    // inverse dynamics (model/docs/MODEL.md §4), the structured sums of dynamics::inverse_dynamics
-    let mut m = [[zero; 6]; 6];
-    let mut nt = [[zero; 6]; 6];
-    let mut rows = [[zero; 6]; 6];
+    // inverse dynamics (model/docs/MODEL.md §4), the structured sums of dynamics::inverse_dynamics.
+    // M itself is never formed: only M·J⁺ enters the cost (φ5), and M's structure gives that
+    // product directly (below). M = Mc + N + Nᵀ + Σₖ αₖ·rₖᵀ·rₖ, where per chain i:
+    // - Mc: the 2 × 2 block of (θᵢ, ζᵢ), m_θθ and m_ζζ constant, m_θζ a function of θᵢ;
+    // - N: rows θᵢ and ζᵢ are e_θ,ᵢ·wᵢ and e_ζ,ᵢ·wᵢ, wᵢ the twist row of β̇ᵢ;
+    // - rₖ: w₀, w₁, w₂ with αₖ the links' 2 pivot inertias, then J's rows with the platform's
+    //   mass, mass, inertia.
+    let mut rows = [[zero; 6]; 3];
+    let mut m_tz = [zero; 3];
+    let mut m_tt = [0.0_f64; 3];
+    let mut m_zz = [0.0_f64; 3];
+    let mut e_t = [zero; 3];
+    let mut e_z = [zero; 3];
+    // wᵢ·J⁺ = fᵢ·[cos θᵢ, sin θᵢ, uᵣ] − hᵢ·J⁺[ζᵢ] (the row's J part times J·J⁺ = I)
+    let mut w_pinv_f = [[zero; 3]; 3];
+    let mut w_h = [zero; 3];
     let mut alpha = [0.0_f64; 6];
     let mut tau = [zero; 6];
     for i in 0..3 {
@@ -316,14 +348,10 @@ pub fn sample_terms<T: Real>(
         let g = ch.guide_dir;
         let gg = g.norm_squared();
         let [td, bd, tdd, bdd] = p.rates;
-        m[zi][zi] += T::cst(ch.carriage_mass);
         tau[zi] += zeta_ddot[i] * ch.carriage_mass;
         let l1 = &ch.link1;
         let (ct, st) = (p.ut[0], p.ut[1]);
         let ms1 = l1.mass * l1.com;
-        m[ti][ti] += T::cst(l1.inertia_pivot);
-        m[ti][zi] += st * (-ms1 * g.x) + ct * (ms1 * g.y);
-        m[zi][zi] += T::cst(l1.mass * gg);
         let a_acc = [zeta_ddot[i] * g.x, zeta_ddot[i] * g.y];
         let w1 = wrench(l1, st, ct, td, [a_acc[0], a_acc[1], tdd]);
         tau[ti] += w1[2];
@@ -337,20 +365,19 @@ pub fn sample_terms<T: Real>(
         // β̇ᵢ = wᵢ·Θ̇ (the twist-map row of dynamics::beta_rate_row)
         let f = (p.sin_bt * (ch.l2 * ch.l3)).recip() * -ch.l2;
         let ur = ct * -p.rp[1] + st * p.rp[0];
+        let h = f * (ct * g.x + st * g.y);
         let mut w = [zero; 6];
         for col in 0..6 {
             w[col] = f * (ct * j[0][col] + st * j[1][col] + ur * j[2][col]);
         }
-        w[3 + i] -= f * (ct * g.x + st * g.y);
-        m[ti][ti] += T::cst(l2b.mass * ch.l2 * ch.l2);
-        m[ti][zi] += (vt[0] * g.x + vt[1] * g.y) * l2b.mass;
-        m[zi][zi] += T::cst(l2b.mass * gg);
-        let et = vt[0] * c2[0] + vt[1] * c2[1];
-        let ez = c2[0] * g.x + c2[1] * g.y;
-        for b in 0..6 {
-            nt[ti][b] += et * w[b];
-            nt[zi][b] += ez * w[b];
-        }
+        w[3 + i] -= h;
+        m_tt[i] = l1.inertia_pivot + l2b.mass * ch.l2 * ch.l2;
+        m_zz[i] = ch.carriage_mass + l1.mass * gg + l2b.mass * gg;
+        m_tz[i] = st * (-ms1 * g.x) + ct * (ms1 * g.y) + (vt[0] * g.x + vt[1] * g.y) * l2b.mass;
+        e_t[i] = vt[0] * c2[0] + vt[1] * c2[1];
+        e_z[i] = c2[0] * g.x + c2[1] * g.y;
+        w_pinv_f[i] = [f * ct, f * st, f * ur];
+        w_h[i] = h;
         rows[i] = w;
         alpha[i] = l2b.inertia_pivot;
         let ltd = td * td * ch.l2;
@@ -374,22 +401,9 @@ pub fn sample_terms<T: Real>(
     for row in 0..3 {
         let f = ze[row] * pose_ddot[row];
         for col in 0..6 {
-            rows[3 + row][col] = j[row][col];
             tau[col] += j[row][col] * f;
         }
         alpha[3 + row] = ze[row];
-    }
-    // M (upper triangle, mirrored)
-    let mut mm = [[zero; 6]; 6];
-    for r in 0..6 {
-        for c in r..6 {
-            let mut s = m[r][c] + nt[r][c] + nt[c][r];
-            for k in 0..6 {
-                s += rows[k][r] * rows[k][c] * alpha[k];
-            }
-            mm[r][c] = s;
-            mm[c][r] = s;
-        }
     }
     // torques τ = T·τ_g
     let mut torque = [zero; 6];
@@ -401,7 +415,7 @@ pub fn sample_terms<T: Real>(
     for r in 0..6 {
         torque[r] = tau[r] * tr[r];
     }
-    // φ5 = 1/σ_max(T·M·J⁺), J⁺ = BᵀD⁻¹A
+    // φ5 = 1/σ_max(T·M·J⁺), J⁺ = BᵀD⁻¹A (6 × 3), J·J⁺ = I
     let mut pinv = [[zero; 3]; 6];
     for i in 0..3 {
         let di = (b_theta[i] * b_theta[i] + b_zeta[i] * b_zeta[i]).recip();
@@ -411,14 +425,39 @@ pub fn sample_terms<T: Real>(
             pinv[3 + i][c] = fz * a[i][c];
         }
     }
+    // M·J⁺ = Mc·J⁺ + N·J⁺ + Nᵀ·J⁺ + Σₖ αₖ·rₖᵀ·(rₖ·J⁺), with
+    // - N·J⁺: rows θᵢ, ζᵢ are e_θ,ᵢ·(wᵢ·J⁺), e_ζ,ᵢ·(wᵢ·J⁺);
+    // - Nᵀ·J⁺ = Σᵢ wᵢᵀ·(e_θ,ᵢ·J⁺[θᵢ] + e_ζ,ᵢ·J⁺[ζᵢ]);
+    // - J's rows: (J[r]·J⁺) = e_r, so their term is entry (c, ρ) ↦ α₃₊ρ·J[ρ][c].
+    let mut w_pinv = [[zero; 3]; 3];
+    let mut s = [[zero; 3]; 3];
+    for i in 0..3 {
+        for c in 0..3 {
+            let u = w_pinv_f[i][c] - w_h[i] * pinv[3 + i][c];
+            w_pinv[i][c] = u;
+            s[i][c] = u * alpha[i] + e_t[i] * pinv[i][c] + e_z[i] * pinv[3 + i][c];
+        }
+    }
     let mut jd = [[zero; 3]; 6];
     for r in 0..6 {
         for c in 0..3 {
-            let mut s = mm[r][0] * pinv[0][c];
-            for k in 1..6 {
-                s += mm[r][k] * pinv[k][c];
+            let mut x = j[c][r] * alpha[3 + c];
+            for k in 0..3 {
+                x += rows[k][r] * s[k][c];
             }
-            jd[r][c] = s * tr[r];
+            jd[r][c] = x;
+        }
+    }
+    for i in 0..3 {
+        let (ti, zi) = (i, 3 + i);
+        for c in 0..3 {
+            jd[ti][c] += pinv[ti][c] * m_tt[i] + m_tz[i] * pinv[zi][c] + e_t[i] * w_pinv[i][c];
+            jd[zi][c] += m_tz[i] * pinv[ti][c] + pinv[zi][c] * m_zz[i] + e_z[i] * w_pinv[i][c];
+        }
+    }
+    for r in 0..6 {
+        for c in 0..3 {
+            jd[r][c] *= tr[r];
         }
     }
     let s2 = lam_max(&gram(&jd));
@@ -472,10 +511,11 @@ pub fn local_phi<T: Real>(
 /// the platform state (X, Ẋ, Ẍ); `None` where φ_local is −∞. One pass of second-order forward
 /// mode: each chain in one variable, lifted. The result's `h` is the full symmetric Hessian.
 ///
-/// Compiled twice: for AVX, taken when the CPU has it (the second-order numbers' ten
-/// components are short arrays that wider registers serve better), and for the baseline. Both
-/// perform the same operations (nothing is fused), so they agree to the bit; a unit test
-/// checks it.
+/// The three-variable numbers are [`H3`], [`D2<3>`] packed into three groups of four lanes
+/// (the same operations in the same order: a unit test checks the two agree to the bit).
+/// Compiled twice: for AVX, taken when the CPU has it (the packed lanes fill its registers),
+/// and for the baseline. Both perform the same operations (nothing is fused), so they agree to
+/// the bit; a unit test checks it.
 #[allow(clippy::too_many_arguments)]
 pub fn local_phi_hessian(
     robot: &Robot,
@@ -540,13 +580,13 @@ fn local_phi_hessian_body(
 ) -> Option<D2<3>> {
     let mut parts = [ChainT {
         rp: [0.0; 2],
-        d: D2::<3>::cst(0.0),
-        ut: [D2::cst(0.0); 2],
-        ub: [D2::cst(0.0); 2],
-        sin_bt: D2::cst(0.0),
-        rates: [D2::cst(0.0); 4],
+        d: H3::cst(0.0),
+        ut: [H3::cst(0.0); 2],
+        ub: [H3::cst(0.0); 2],
+        sin_bt: H3::cst(0.0),
+        rates: [H3::cst(0.0); 4],
     }; 3];
-    let mut z = [D2::<3>::cst(0.0); 3];
+    let mut z = [H3::cst(0.0); 3];
     for i in 0..3 {
         let p = chain_t(
             &robot.chains[i],
@@ -557,18 +597,15 @@ fn local_phi_hessian_body(
             D2::<1>::cst(zeta_dot[i]),
             D2::<1>::cst(zeta_ddot[i]),
         )?;
-        parts[i] = p.map(|x| x.lift::<3>(i));
-        z[i] = D2::var(zeta[i], i);
+        parts[i] = p.map(|x| x.lift_h3(i));
+        z[i] = H3::var(zeta[i], i);
     }
     let zdd = [
-        D2::cst(zeta_ddot[0]),
-        D2::cst(zeta_ddot[1]),
-        D2::cst(zeta_ddot[2]),
+        H3::cst(zeta_ddot[0]),
+        H3::cst(zeta_ddot[1]),
+        H3::cst(zeta_ddot[2]),
     ];
-    local_phi(robot, settings, &parts, pose, pose_ddot, &z, &zdd).map(|mut d| {
-        d.h = d.hessian();
-        d
-    })
+    local_phi(robot, settings, &parts, pose, pose_ddot, &z, &zdd).map(|d| d.to_d2())
 }
 
 /// The same in `f64` (no derivatives): for tests against the plain evaluation.
@@ -721,21 +758,120 @@ where
 #[cfg(test)]
 mod tests {
     //! The baseline build of [`local_phi_hessian`] against the dispatched one (AVX on CPUs
-    //! that have it), to the bit; `model/tests/it/derivatives.rs` checks the dispatched one
-    //! against central differences.
+    //! that have it), and its packed numbers ([`H3`]) against [`D2<3>`], to the bit; the
+    //! structured M·J⁺ of [`sample_terms`] against the plain evaluation's φ5 and torques.
+    //! `model/tests/it/derivatives.rs` checks the derivatives against central differences.
     use super::*;
+    use crate::eval::{Actuation, Evaluator};
+
+    /// [`local_phi_hessian_body`] in [`D2<3>`] instead of [`H3`].
+    #[allow(clippy::too_many_arguments)]
+    fn local_phi_hessian_d2(
+        robot: &Robot,
+        settings: &Settings,
+        pose: &[f64; 3],
+        pose_dot: &[f64; 3],
+        pose_ddot: &[f64; 3],
+        zeta: &[f64; 3],
+        zeta_dot: &[f64; 3],
+        zeta_ddot: &[f64; 3],
+    ) -> Option<D2<3>> {
+        let mut parts = Vec::new();
+        for i in 0..3 {
+            let p = chain_t(
+                &robot.chains[i],
+                pose,
+                pose_dot,
+                pose_ddot,
+                D2::<1>::var(zeta[i], 0),
+                D2::<1>::cst(zeta_dot[i]),
+                D2::<1>::cst(zeta_ddot[i]),
+            )?;
+            parts.push(p.map(|x| x.lift::<3>(i)));
+        }
+        let parts = [parts[0], parts[1], parts[2]];
+        let z = [0, 1, 2].map(|i| D2::<3>::var(zeta[i], i));
+        let zdd = zeta_ddot.map(D2::<3>::cst);
+        local_phi(robot, settings, &parts, pose, pose_ddot, &z, &zdd).map(|mut d| {
+            d.h = d.hessian();
+            d
+        })
+    }
+
+    fn bits(d: &D2<3>) -> Vec<u64> {
+        let mut v = vec![d.v.to_bits()];
+        v.extend(d.g.map(f64::to_bits));
+        v.extend(d.h.iter().flatten().map(|x| x.to_bits()));
+        v
+    }
+
+    #[test]
+    fn packed_numbers_equal_d2_to_the_bit() {
+        let robot = Robot::default_prototype();
+        let settings = Settings::default();
+        let mut rng = crate::eval::testing::Lcg(0x9E37_79B9_7F4A_7C15);
+        let mut some = 0;
+        for _ in 0..2_000 {
+            let [pose, pd, pdd, z, zd, zdd] = rng.state();
+            let packed = local_phi_hessian_body(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
+            let d2 = local_phi_hessian_d2(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
+            assert_eq!(packed.is_some(), d2.is_some());
+            if let (Some(a), Some(b)) = (packed, d2) {
+                assert_eq!(bits(&a), bits(&b), "at X {pose:?} ζ {z:?}");
+                some += 1;
+            }
+        }
+        assert!(some > 500, "{some} samples evaluated");
+    }
+
+    /// φ5 comes from M·J⁺ assembled from M's structure (M never formed): it must be the plain
+    /// evaluation's φ5 (M formed, then M·J⁺) to round-off, and so must the torques.
+    #[test]
+    fn structured_phi5_and_torques_equal_the_plain_evaluation() {
+        let robot = Robot::default_prototype();
+        let settings = Settings::default();
+        let ev = Evaluator::new(&robot, Actuation::Redundant);
+        let mut rng = crate::eval::testing::Lcg(0xD1B5_4A32_D192_ED03);
+        let (mut some, mut worst) = (0, 0.0_f64);
+        for _ in 0..4_000 {
+            let [pose, pd, pdd, z, zd, zdd] = rng.state();
+            let Ok(plain) = ev.sample(&pose, &pd, &pdd, &z, &zd, &zdd) else {
+                continue;
+            };
+            let parts =
+                [0, 1, 2].map(|i| chain_t(&robot.chains[i], &pose, &pd, &pdd, z[i], zd[i], zdd[i]));
+            let [Some(p0), Some(p1), Some(p2)] = parts else {
+                continue;
+            };
+            let Some((phi, torque)) =
+                sample_terms(&robot, &settings, &[p0, p1, p2], &pose, &pdd, &z, &zdd)
+            else {
+                continue;
+            };
+            let e = (phi[4] - plain.phi[4]).abs() / plain.phi[4].abs();
+            worst = worst.max(e);
+            assert!(
+                e < 1e-11,
+                "φ5 {} against {} (rel {e:e})",
+                phi[4],
+                plain.phi[4]
+            );
+            let scale = plain.torque.iter().fold(1e-3_f64, |m, t| m.max(t.abs()));
+            for r in 0..6 {
+                let e = (torque[r] - plain.torque[r]).abs() / scale;
+                assert!(e < 1e-12, "τ{r} {} against {}", torque[r], plain.torque[r]);
+            }
+            some += 1;
+        }
+        eprintln!("{some} samples, worst relative φ5 difference {worst:.1e}");
+        assert!(some > 500, "{some} samples evaluated");
+    }
 
     #[test]
     fn the_baseline_build_equals_the_dispatched_one_to_the_bit() {
         let robot = Robot::default_prototype();
         let settings = Settings::default();
         let mut rng = crate::eval::testing::Lcg(0x2545_F491_4F6C_DD1D);
-        let bits = |d: &D2<3>| {
-            let mut v = vec![d.v.to_bits()];
-            v.extend(d.g.map(f64::to_bits));
-            v.extend(d.h.iter().flatten().map(|x| x.to_bits()));
-            v
-        };
         let mut some = 0;
         for _ in 0..2_000 {
             let [pose, pd, pdd, z, zd, zdd] = rng.state();
