@@ -155,30 +155,34 @@ pub fn chain_t<T: Real>(
 }
 
 /// Largest eigenvalue of a symmetric 3×3 matrix `s` (upper triangle read): the `f64` closed form
-/// at the real parts, then two Newton steps on det(S − λI) = 0 in `T` for exact first and second
-/// derivatives. Where the top eigenvalue is repeated (no derivative exists) the `f64` value is
-/// returned as a constant.
+/// at the real parts, then one Newton step on p(λ) = det(S − λI) = 0 in `T` and the exact
+/// second-order correction. Where the top eigenvalue is repeated (no derivative exists) the
+/// `f64` value is returned as a constant.
+///
+/// From the root λ₀ held constant, the step λ₁ = λ₀ − p/p_λ has the exact gradient
+/// λ_i = −p_i/p_λ, and its Hessian lacks only the curvature of p in λ: differentiating
+/// p(S(ζ), λ(ζ)) = 0 twice, λ_ij = λ₁,ij − (p_λλ/p_λ)·λ_i·λ_j, with p_λ = −Σ (principal 2 × 2
+/// minors of S − λI) (a function of ζ in the step) and p_λλ = 2·tr(S − λI) (its value). (A second Newton step gave the
+/// same to round-off, at twice the cost.)
 #[inline(always)]
 fn lam_max<T: Real>(s: &[[T; 3]; 3]) -> T {
     let re = nalgebra::Matrix3::from_fn(|r, c| if r <= c { s[r][c].re() } else { s[c][r].re() });
     let l0 = metrics::sym3_max_eigenvalue(&re);
-    let mut l = T::cst(l0);
-    for _ in 0..2 {
-        let a00 = s[0][0] - l;
-        let a11 = s[1][1] - l;
-        let a22 = s[2][2] - l;
-        let (a01, a02, a12) = (s[0][1], s[0][2], s[1][2]);
-        let m0 = a11 * a22 - a12 * a12;
-        let m1 = a00 * a22 - a02 * a02;
-        let m2 = a00 * a11 - a01 * a01;
-        let p = a00 * m0 - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
-        let dp = -(m0 + m1 + m2);
-        if !(dp.re() != 0.0 && dp.re().is_finite()) {
-            return T::cst(l0);
-        }
-        l -= p / dp;
+    let a00 = s[0][0] - l0;
+    let a11 = s[1][1] - l0;
+    let a22 = s[2][2] - l0;
+    let (a01, a02, a12) = (s[0][1], s[0][2], s[1][2]);
+    let m0 = a11 * a22 - a12 * a12;
+    let m1 = a00 * a22 - a02 * a02;
+    let m2 = a00 * a11 - a01 * a01;
+    let p = a00 * m0 - a01 * (a01 * a22 - a12 * a02) + a02 * (a01 * a12 - a11 * a02);
+    let dp = -(m0 + m1 + m2);
+    if !(dp.re() != 0.0 && dp.re().is_finite()) {
+        return T::cst(l0);
     }
-    l
+    let ddp = 2.0 * (a00.re() + a11.re() + a22.re());
+    let l1 = -(p / dp) + l0;
+    l1.chain(l1.re(), 1.0, -ddp / dp.re())
 }
 
 /// Gram matrix XᵀX (3×3, upper triangle) of an R×3 matrix given by rows.
