@@ -18,11 +18,10 @@
 //! - φ6 = −‖τ‖∞ is a max: the derivative is that of the active entry (largest |τⱼ| of the real
 //!   parts), the usual one-sided choice at a non-smooth point;
 //! - the largest eigenvalues behind κ(A′) and φ5 are computed in `f64` by the closed form of
-//!   [`metrics::sym3_eigenvalues`] and given their derivatives by two Newton steps on the
-//!   characteristic polynomial in the dual type (each step doubles the order of the derivatives
-//!   that are exact: two steps make first and second order exact), so no derivative goes through
-//!   `acos` at a near-repeated spectrum.
-//!
+//!   [`metrics::sym3_eigenvalues`] and given their derivatives by one Newton step on the
+//!   characteristic polynomial in the dual type (exact first derivatives) and the exact
+//!   second-order correction of that step (a rank-one update with numbers), so no derivative
+//!   goes through `acos` at a near-repeated spectrum;
 //! - M is never formed: φ5 needs only M·J⁺, which M's structure (a per-chain 2 × 2 block, the
 //!   rank-one rows of the links' coupling, and the sum of weighted outer products of the twist
 //!   rows) gives directly, with J·J⁺ = I replacing the products of J's rows with J⁺. A unit test
@@ -162,8 +161,9 @@ pub fn chain_t<T: Real>(
 /// From the root λ₀ held constant, the step λ₁ = λ₀ − p/p_λ has the exact gradient
 /// λ_i = −p_i/p_λ, and its Hessian lacks only the curvature of p in λ: differentiating
 /// p(S(ζ), λ(ζ)) = 0 twice, λ_ij = λ₁,ij − (p_λλ/p_λ)·λ_i·λ_j, with p_λ = −Σ (principal 2 × 2
-/// minors of S − λI) (a function of ζ in the step) and p_λλ = 2·tr(S − λI) (its value). (A second Newton step gave the
-/// same to round-off, at twice the cost.)
+/// minors of S − λI) (a function of ζ in the step) and p_λλ = 2·tr(S − λI) (its value). A
+/// second Newton step gives the same to round-off, at twice the cost; without the correction
+/// the derivative tests fail.
 #[inline(always)]
 fn lam_max<T: Real>(s: &[[T; 3]; 3]) -> T {
     let re = nalgebra::Matrix3::from_fn(|r, c| if r <= c { s[r][c].re() } else { s[c][r].re() });
