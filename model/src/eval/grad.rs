@@ -809,23 +809,45 @@ mod tests {
         v
     }
 
-    #[test]
-    fn packed_numbers_equal_d2_to_the_bit() {
+    /// The signature of [`local_phi_hessian`] and of the builds compared with it.
+    type Pass = fn(
+        &Robot,
+        &Settings,
+        &[f64; 3],
+        &[f64; 3],
+        &[f64; 3],
+        &[f64; 3],
+        &[f64; 3],
+        &[f64; 3],
+    ) -> Option<D2<3>>;
+
+    /// `a` and `b` agree to the bit (`None` included) on 2 000 random states, of which more
+    /// than 500 are feasible.
+    fn assert_same_bits(seed: u64, a: Pass, b: Pass) {
         let robot = Robot::default_prototype();
         let settings = Settings::default();
-        let mut rng = crate::eval::testing::Lcg(0x9E37_79B9_7F4A_7C15);
+        let mut rng = crate::eval::testing::Lcg(seed);
         let mut some = 0;
         for _ in 0..2_000 {
             let [pose, pd, pdd, z, zd, zdd] = rng.state();
-            let packed = local_phi_hessian_body(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
-            let d2 = local_phi_hessian_d2(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
-            assert_eq!(packed.is_some(), d2.is_some());
-            if let (Some(a), Some(b)) = (packed, d2) {
-                assert_eq!(bits(&a), bits(&b), "at X {pose:?} ζ {z:?}");
+            let x = a(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
+            let y = b(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
+            assert_eq!(x.is_some(), y.is_some(), "at X {pose:?} ζ {z:?}");
+            if let (Some(x), Some(y)) = (x, y) {
+                assert_eq!(bits(&x), bits(&y), "at X {pose:?} ζ {z:?}");
                 some += 1;
             }
         }
         assert!(some > 500, "{some} samples evaluated");
+    }
+
+    #[test]
+    fn packed_numbers_equal_d2_to_the_bit() {
+        assert_same_bits(
+            0x9E37_79B9_7F4A_7C15,
+            local_phi_hessian_body,
+            local_phi_hessian_d2,
+        );
     }
 
     /// φ5 comes from M·J⁺ assembled from M's structure (M never formed): it must be the plain
@@ -873,20 +895,10 @@ mod tests {
 
     #[test]
     fn the_baseline_build_equals_the_dispatched_one_to_the_bit() {
-        let robot = Robot::default_prototype();
-        let settings = Settings::default();
-        let mut rng = crate::eval::testing::Lcg(0x2545_F491_4F6C_DD1D);
-        let mut some = 0;
-        for _ in 0..2_000 {
-            let [pose, pd, pdd, z, zd, zdd] = rng.state();
-            let base = local_phi_hessian_body(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
-            let dispatched = local_phi_hessian(&robot, &settings, &pose, &pd, &pdd, &z, &zd, &zdd);
-            assert_eq!(base.is_some(), dispatched.is_some());
-            if let (Some(a), Some(b)) = (base, dispatched) {
-                assert_eq!(bits(&a), bits(&b));
-                some += 1;
-            }
-        }
-        assert!(some > 500, "{some} samples evaluated");
+        assert_same_bits(
+            0x2545_F491_4F6C_DD1D,
+            local_phi_hessian_body,
+            local_phi_hessian,
+        );
     }
 }

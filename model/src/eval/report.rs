@@ -354,6 +354,7 @@ fn unwrap(angle: f64, previous: Option<f64>) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::{atan2_x4, unwrap};
+    use crate::eval::testing::Lcg;
 
     fn ulps(a: f64, b: f64) -> u64 {
         (a.to_bits() as i64).abs_diff(b.to_bits() as i64)
@@ -363,16 +364,13 @@ mod tests {
     /// the plan has them, and unnormalised points), and exact on the axes and at the zeros.
     #[test]
     fn atan2_x4_is_within_two_ulp_of_libm() {
-        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut rng = Lcg(0x9e37_79b9_7f4a_7c15);
+        let pi = std::f64::consts::PI;
         let mut worst = 0;
         let mut pts = Vec::new();
         for _ in 0..400_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let a = ((x >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * std::f64::consts::TAU;
-            let (s, c) = a.sin_cos();
-            let r = 1e-3 + (x & 0xffff) as f64;
+            let (s, c) = rng.range(-pi, pi).sin_cos();
+            let r = rng.range(1e-3, 65_536.0);
             pts.extend([(s, c), (r * s, r * c)]);
         }
         for chunk in pts.chunks_exact(4) {
@@ -416,14 +414,11 @@ mod tests {
             (-0.0, -0.0),
             (f64::NAN, 1.0),
         ];
-        let mut x: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut rng = Lcg(0x2545_f491_4f6c_dd1d);
+        let three_pi = 3.0 * std::f64::consts::PI;
         for _ in 0..100_000 {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
-            let a = (u - 0.5) * 4.0 * tau;
-            let p = a + (u * 977.0).fract().mul_add(2.0, -1.0) * 3.0 * std::f64::consts::PI;
+            let a = rng.range(-2.0 * tau, 2.0 * tau);
+            let p = a + rng.range(-three_pi, three_pi);
             cases.push((a, p));
             // exactly half a turn apart, and the neighbours of it
             let h = a + std::f64::consts::PI;
