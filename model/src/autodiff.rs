@@ -281,81 +281,83 @@ impl<const N: usize> Real for D2<N> {
     }
 }
 
+/// The operators every dual type derives from its compound assignments and `recip`, for
+/// `[generic parameters] type, path of its value`.
 macro_rules! dual_ops {
-    ($t:ident) => {
-        impl<const N: usize> Add for $t<N> {
+    ([$($gen:tt)*] $t:ty, $($v:tt)+) => {
+        impl<$($gen)*> Add for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn add(mut self, o: Self) -> Self {
                 self += o;
                 self
             }
         }
-        impl<const N: usize> Sub for $t<N> {
+        impl<$($gen)*> Sub for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn sub(mut self, o: Self) -> Self {
                 self -= o;
                 self
             }
         }
-        impl<const N: usize> Neg for $t<N> {
+        impl<$($gen)*> Neg for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn neg(self) -> Self {
                 self * -1.0
             }
         }
-        impl<const N: usize> Add<f64> for $t<N> {
+        impl<$($gen)*> Add<f64> for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn add(mut self, o: f64) -> Self {
-                self.v += o;
+                self.$($v)+ += o;
                 self
             }
         }
-        impl<const N: usize> Sub<f64> for $t<N> {
+        impl<$($gen)*> Sub<f64> for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn sub(mut self, o: f64) -> Self {
-                self.v -= o;
+                self.$($v)+ -= o;
                 self
             }
         }
-        impl<const N: usize> Mul<f64> for $t<N> {
+        impl<$($gen)*> Mul<f64> for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn mul(mut self, o: f64) -> Self {
                 self *= o;
                 self
             }
         }
-        impl<const N: usize> Div<f64> for $t<N> {
+        impl<$($gen)*> Div<f64> for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn div(self, o: f64) -> Self {
                 // the value as `f64` division rounds it; derivatives scaled by the reciprocal
-                let v = self.v / o;
+                let v = self.$($v)+ / o;
                 let mut r = self * (1.0 / o);
-                r.v = v;
+                r.$($v)+ = v;
                 r
             }
         }
-        impl<const N: usize> Div for $t<N> {
+        impl<$($gen)*> Div for $t {
             type Output = Self;
-            #[inline]
+            #[inline(always)]
             fn div(self, o: Self) -> Self {
-                let v = self.v / o.v;
+                let v = self.$($v)+ / o.$($v)+;
                 let mut r = self * o.recip();
-                r.v = v;
+                r.$($v)+ = v;
                 r
             }
         }
     };
 }
 
-dual_ops!(D1);
-dual_ops!(D2);
+dual_ops!([const N: usize] D1<N>, v);
+dual_ops!([const N: usize] D2<N>, v);
 
 impl<const N: usize> AddAssign for D1<N> {
     #[inline]
@@ -544,73 +546,8 @@ impl Real for H3 {
     }
 }
 
-impl Add for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn add(mut self, o: Self) -> Self {
-        self += o;
-        self
-    }
-}
-impl Sub for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn sub(mut self, o: Self) -> Self {
-        self -= o;
-        self
-    }
-}
-impl Neg for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn neg(self) -> Self {
-        self * -1.0
-    }
-}
-impl Add<f64> for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn add(mut self, o: f64) -> Self {
-        self.0[0] += o;
-        self
-    }
-}
-impl Sub<f64> for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn sub(mut self, o: f64) -> Self {
-        self.0[0] -= o;
-        self
-    }
-}
-impl Mul<f64> for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn mul(mut self, o: f64) -> Self {
-        self *= o;
-        self
-    }
-}
-impl Div<f64> for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn div(self, o: f64) -> Self {
-        let v = self.0[0] / o;
-        let mut r = self * (1.0 / o);
-        r.0[0] = v;
-        r
-    }
-}
-impl Div for H3 {
-    type Output = Self;
-    #[inline(always)]
-    fn div(self, o: Self) -> Self {
-        let v = self.0[0] / o.0[0];
-        let mut r = self * o.recip();
-        r.0[0] = v;
-        r
-    }
-}
+dual_ops!([] H3, 0[0]);
+
 impl AddAssign for H3 {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
