@@ -157,7 +157,8 @@ async fn two_replicas_run_every_job_exactly_once() {
         wait_all_done(&pool, n).await;
         let done = jobs(&pool).await;
         assert_eq!(done.len(), n, "no job lost, none added");
-        let mut instances = std::collections::HashSet::new();
+        // Exactly once each, by some replica; how the 24 split between the two is a race (one
+        // replica may take them all on a busy machine), so it is not asserted.
         for id in &ids {
             let j = done
                 .iter()
@@ -165,10 +166,8 @@ async fn two_replicas_run_every_job_exactly_once() {
                 .unwrap_or_else(|| panic!("{id} lost"));
             assert_eq!(j.status, "succeeded", "{id}");
             assert_eq!(j.attempts, 1, "job {id} was started more than once");
-            let by = j.completed_by.as_deref().unwrap();
-            instances.insert(instance(by).to_string());
+            assert!(j.completed_by.is_some(), "job {id} has no completer");
         }
-        assert_eq!(instances.len(), 2, "both replicas ran jobs: {instances:?}");
         // every replica answers for every job (the store is shared)
         for base in [&a.base, &b.base] {
             let r: Value = c
@@ -386,17 +385,15 @@ async fn two_replicas_run_a_study_no_job_twice_none_lost() {
         let pool = db(&url).await;
         let done = jobs(&pool).await;
         assert_eq!(done.len(), 16, "no child lost, none added");
-        let mut instances = std::collections::HashSet::new();
+        // What the design guarantees: every child ran exactly once, by some replica. Which
+        // replica takes how many is a race (the one that polls first may take all 16 on a busy
+        // machine), so it is not asserted; the takeover test below shows the second replica
+        // running children once the first is gone.
         for j in &done {
             assert_eq!(j.status, "succeeded", "{}", j.id);
             assert_eq!(j.attempts, 1, "child {} was started more than once", j.id);
-            instances.insert(instance(j.completed_by.as_deref().unwrap()).to_string());
+            assert!(j.completed_by.is_some(), "child {} has no completer", j.id);
         }
-        assert_eq!(
-            instances.len(),
-            2,
-            "both replicas ran children: {instances:?}"
-        );
         // both replicas give the same results table, one row per child, every one with numbers
         let ra = get_json(&c, format!("{}/v1/studies/{id}/results", a.base)).await;
         let rb = get_json(&c, format!("{}/v1/studies/{id}/results", b.base)).await;
