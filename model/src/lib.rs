@@ -36,6 +36,7 @@ pub mod robot;
 pub mod rows;
 pub mod settings;
 pub mod strategies;
+pub mod suite;
 pub mod task;
 
 pub use carriage::{Carriage, CarriageSpec};
