@@ -36,18 +36,20 @@ fn main() {
     let cases = arg(&args, "--cases", 24);
     let from = arg(&args, "--from", 0);
     let verbose = args.iter().any(|a| a == "--verbose");
-    let strategies: Vec<Strategy> = Strategy::ALL.to_vec();
+    let strategies: Vec<Strategy> = Strategy::ALL.into_iter().chain([Strategy::Auto]).collect();
     let settings = Settings::default();
     // feasibility alone: every weight zero, so any feasible point is as good as another and the
     // ranking is by the violation measure; a larger budget than the default's
-    let mut spec = SettingsSpec::default();
-    spec.weights = redres_model::settings::Weights {
-        c1: 0.0,
-        c2: 0.0,
-        c3: 0.0,
-        c4: 0.0,
-        c5: 0.0,
-        c6: 0.0,
+    let mut spec = SettingsSpec {
+        weights: redres_model::settings::Weights {
+            c1: 0.0,
+            c2: 0.0,
+            c3: 0.0,
+            c4: 0.0,
+            c5: 0.0,
+            c6: 0.0,
+        },
+        ..SettingsSpec::default()
     };
     spec.direct_global.max_evaluations = 20_000;
     spec.direct_global.generations = 400;

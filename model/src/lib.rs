@@ -42,7 +42,7 @@ pub mod task;
 pub use carriage::{Carriage, CarriageSpec};
 pub use control::{SolveControl, StopReason};
 pub use error::{Document, ModelError, Result};
-pub use plan::{Plan, SolverReport, SolverStatus, Strategy, Violation, ViolationKind};
+pub use plan::{Candidate, Plan, SolverReport, SolverStatus, Strategy, Violation, ViolationKind};
 pub use robot::{Robot, RobotSpec};
 pub use rows::Rows;
 pub use settings::{Settings, SettingsSpec};
@@ -101,6 +101,7 @@ pub fn plan(
         Strategy::DirectGlobal => strategies::direct_global(robot, task, settings, ctl),
         Strategy::Local => strategies::local(robot, task, settings, ctl),
         Strategy::TwoStage => strategies::two_stage(robot, task, settings, ctl),
+        Strategy::Auto => strategies::auto(robot, task, settings, ctl),
     }?;
     ctl.set_progress(1.0);
     Ok(plan)

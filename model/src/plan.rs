@@ -21,6 +21,9 @@ pub enum Strategy {
     Local,
     /// Local scheme, then box-constrained DDP smoothing per carriage.
     TwoStage,
+    /// Every strategy above, in one budget; the best plan by Deb's rules (feasible first,
+    /// then by cost). The plan names the winner; its solver report lists every candidate.
+    Auto,
 }
 
 impl Strategy {
@@ -39,6 +42,7 @@ impl Strategy {
             Strategy::DirectGlobal => "direct_global",
             Strategy::Local => "local",
             Strategy::TwoStage => "two_stage",
+            Strategy::Auto => "auto",
         }
     }
 }
@@ -48,9 +52,10 @@ impl std::str::FromStr for Strategy {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Strategy::ALL
             .into_iter()
+            .chain([Strategy::Auto])
             .find(|x| x.as_str() == s)
             .ok_or_else(|| {
-                format!("unknown strategy {s:?}; expected one of non_redundant, direct_global, local, two_stage")
+                format!("unknown strategy {s:?}; expected one of non_redundant, direct_global, local, two_stage, auto")
             })
     }
 }
@@ -100,6 +105,12 @@ pub struct Violation {
     #[serde(deserialize_with = "crate::num::de_f64")]
     #[cfg_attr(feature = "openapi", schema(value_type = Option<f64>, required = true))]
     pub limit: f64,
+    /// The margin by which it is violated, ≥ 0, in the units of the kind: |value − limit|
+    /// for currents (A), travel (m), reach (m), conditioning (κ(A′) − `max_condition`) and the
+    /// serial threshold; absent where a sign change is the violation (a singularity crossed
+    /// between samples, or met exactly).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub excess: Option<f64>,
     /// Human-readable sentence: what, where, by how much.
     pub message: String,
 }
@@ -117,7 +128,8 @@ pub enum SolverStatus {
     MaxEvaluations,
     /// No further progress possible (line search failed, step too small, sub-step cap hit).
     Stalled,
-    /// The search found no point with a finite cost (every candidate singular/unreachable).
+    /// The search found no plan within every limit: the plan returned is the one that violates
+    /// least (its `violations` give each limit, input, sample and margin).
     NoFeasiblePoint,
     /// Nothing to solve: the trajectory was given (evaluation, non-redundant baseline).
     Evaluated,
@@ -173,6 +185,30 @@ pub struct SolverReport {
     /// Free text.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub message: Option<String>,
+    /// `auto` only: every strategy it ran, in order, and how each plan ranked; the plan is
+    /// the winner's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub candidates: Option<Vec<Candidate>>,
+}
+
+/// One strategy's plan as `auto` weighed it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "openapi", derive(utoipa::ToSchema))]
+pub struct Candidate {
+    /// `non_redundant`, `direct_global`, `local` or `two_stage`.
+    pub strategy: String,
+    /// Within every limit.
+    pub feasible: bool,
+    /// Its cost φ; null (−∞) where a sample is singular or unreachable.
+    #[serde(deserialize_with = "crate::num::de_f64")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<f64>, required = true))]
+    pub cost: f64,
+    /// Its violation measure V (model/docs/MODEL.md §7), 0 when feasible.
+    pub violation: f64,
+    /// Its solver status.
+    pub status: SolverStatus,
+    /// Whether it is the plan returned.
+    pub chosen: bool,
 }
 
 impl SolverReport {
@@ -188,6 +224,7 @@ impl SolverReport {
             stage1: None,
             stage2: None,
             message: None,
+            candidates: None,
         }
     }
 }
@@ -343,4 +380,46 @@ pub struct Plan {
     pub reference_zeta: Option<Vec<[f64; 3]>>,
     /// How the plan was found.
     pub solver: SolverReport,
+}
+
+impl Plan {
+    /// The violation measure V of this plan (model/docs/MODEL.md §7), from its violations: 0
+    /// when feasible; the sum of the current excesses relative to their limits; or, where a
+    /// sample is singular, unreachable or outside the travel,
+    /// [`crate::eval::SINGULAR_VIOLATION`] × (1 + the fraction of the task after the first such
+    /// sample). The measure the strategies rank plans by.
+    pub fn violation_measure(&self) -> f64 {
+        let n = self.t.len().max(2);
+        let mut current = 0.0;
+        let mut first_singular: Option<usize> = None;
+        for v in &self.violations {
+            match v.kind {
+                ViolationKind::CurrentPeak | ViolationKind::CurrentContinuous => {
+                    current += (v.value / v.limit - 1.0).max(0.0);
+                }
+                _ => {
+                    let k = v.sample.unwrap_or(0);
+                    first_singular = Some(first_singular.map_or(k, |f| f.min(k)));
+                }
+            }
+        }
+        match first_singular {
+            Some(k) => crate::eval::Score::singular(k, n).violation,
+            None if current.is_nan() => crate::eval::SINGULAR_VIOLATION,
+            None => current,
+        }
+    }
+
+    /// The plan's cost and violation measure, to rank plans by Deb's rules
+    /// ([`crate::eval::Score::at_least`]).
+    pub fn score(&self) -> crate::eval::Score {
+        crate::eval::Score {
+            cost: self.cost,
+            violation: if self.feasible {
+                0.0
+            } else {
+                self.violation_measure().max(f64::MIN_POSITIVE)
+            },
+        }
+    }
 }

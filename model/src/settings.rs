@@ -101,7 +101,9 @@ pub struct LocalOptions {
     /// Largest carriage motion of one integration sub-step (m), > 0.
     #[cfg_attr(feature = "openapi", schema(exclusive_minimum = 0.0))]
     pub max_step: f64,
-    /// Cap on sub-steps per sample period, 1 to 10 000 000.
+    /// Cap on sub-steps per sample period, 1 to 10 000 000: with `max_step` a rate limit on
+    /// the carriages (at most `max_step` × this per sample); where it binds, the rest of that
+    /// sample's flow is dropped. The default task needs at most 16.
     #[cfg_attr(feature = "openapi", schema(minimum = 1, maximum = 10_000_000))]
     pub max_substeps_per_sample: u64,
     /// Ignored since the local scheme's derivatives are exact (m); still validated, in (0, 0.01).
@@ -123,7 +125,7 @@ impl Default for LocalOptions {
     fn default() -> Self {
         LocalOptions {
             max_step: 2e-4,
-            max_substeps_per_sample: 5000,
+            max_substeps_per_sample: 32,
             gradient_step: 1e-5,
             zeta0: None,
             initial_ascent_steps: 20000,

@@ -148,7 +148,7 @@ fn task(rng: &mut ChaCha8Rng, robot: &Robot, edge: bool) -> Option<TaskSpec> {
 pub fn case(seed: u64) -> Case {
     let mut rng =
         ChaCha8Rng::seed_from_u64(0x3_5052_5252 ^ seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
-    let edge = seed % 2 == 0;
+    let edge = seed.is_multiple_of(2);
     loop {
         let spec = machine(&mut rng);
         let Ok(robot) = Robot::from_spec(spec.clone()) else {

@@ -162,6 +162,7 @@ impl Feasibility {
                     input: Some(4 + i),
                     value: z[i],
                     limit,
+                    excess: Some((z[i] - limit).abs()),
                     message: format!(
                         "carriage {} at {:.6} m reaches its travel limit {} m at sample {k} (t = {t:.4} s)",
                         i + 1,
@@ -194,13 +195,14 @@ impl Feasibility {
         if let Some(cause) = found.parallel {
             if !self.parallel_flagged {
                 self.parallel_flagged = true;
-                let (value, limit, why) = match cause {
+                let (value, limit, excess, why) = match cause {
                     ParallelCause::SignChange => {
-                        (s.kin.det_a, 0.0, "det A changes sign".to_string())
+                        (s.kin.det_a, 0.0, None, "det A changes sign".to_string())
                     }
                     ParallelCause::Conditioning => (
                         s.cond_a,
                         settings.max_condition,
+                        Some(s.cond_a - settings.max_condition),
                         format!("κ(A′) = {:.1} exceeds max_condition", s.cond_a),
                     ),
                 };
@@ -212,6 +214,7 @@ impl Feasibility {
                     input: None,
                     value,
                     limit,
+                    excess,
                     message: format!(
                         "parallel (type II) singularity at sample {k} (t = {t:.4} s): {why}"
                     ),
@@ -230,6 +233,8 @@ impl Feasibility {
                     input: None,
                     value: sb,
                     limit: settings.min_serial_sine,
+                    excess: (sb.abs() < settings.min_serial_sine)
+                        .then(|| settings.min_serial_sine - sb.abs()),
                     message: format!(
                         "serial (type I) singularity of chain {} at sample {k} (t = {t:.4} s): sin(β − θ) = {sb:.3e}",
                         i + 1
@@ -265,6 +270,7 @@ impl Feasibility {
                 input: Some(j + 1),
                 value: peak.0,
                 limit: act.current_peak,
+                excess: Some(peak.0 - act.current_peak),
                 message: format!(
                     "motor {name}{} needs {:.2} A at sample {k}, above its peak limit {} A",
                     chain + 1,
@@ -282,6 +288,7 @@ impl Feasibility {
                 input: Some(j + 1),
                 value: rms,
                 limit: act.current_continuous,
+                excess: Some(rms - act.current_continuous),
                 message: format!(
                     "motor {name}{} needs {:.2} A RMS over the task, above its continuous limit {} A",
                     chain + 1,
@@ -303,6 +310,7 @@ fn issue_violation(issue: SampleIssue, k: usize, t: f64, pose: &[f64; 3]) -> Vio
             input: None,
             value: u.d,
             limit: u.limit,
+            excess: Some((u.d - u.limit).abs()),
             message: format!(
                 "chain {} cannot reach pose [{:.4}, {:.4}, {:.4}] at sample {k} (t = {t:.4} s): |C − A| = {:.4} m, limit {:.4} m (off by {:.4} m)",
                 u.chain + 1,
@@ -322,6 +330,7 @@ fn issue_violation(issue: SampleIssue, k: usize, t: f64, pose: &[f64; 3]) -> Vio
             input: None,
             value: 0.0,
             limit: 0.0,
+            excess: None,
             message: format!("parallel (type II) singularity at sample {k} (t = {t:.4} s): A is not invertible"),
         },
         SampleIssue::SingularW(i) => Violation {
@@ -332,6 +341,7 @@ fn issue_violation(issue: SampleIssue, k: usize, t: f64, pose: &[f64; 3]) -> Vio
             input: None,
             value: 0.0,
             limit: 0.0,
+            excess: None,
             message: format!("serial (type I) singularity of chain {} at sample {k} (t = {t:.4} s): links aligned", i + 1),
         },
     }

@@ -191,6 +191,8 @@ pub struct LaneOut {
     pub sin_bt: [V; 3],
     /// κ(A′).
     pub cond_a: V,
+    /// θ̈ᵢ per chain (rad/s²): with the torques, what the predicted currents need.
+    pub theta_ddot: [V; 3],
     /// Whether the lane took the scalar path's ordinary branches throughout (so its values are
     /// the scalar ones); a lane not ok must be evaluated by the scalar path.
     pub ok: [bool; W],
@@ -232,6 +234,7 @@ impl LaneOut {
             det_a: ZERO,
             sin_bt: [ZERO; 3],
             cond_a: ZERO,
+            theta_ddot: [ZERO; 3],
             ok: [false; W],
             full: LaneFull {
                 points: [[[ZERO; 2]; 4]; 3],
@@ -767,6 +770,7 @@ impl Evaluator<'_> {
         out.cond_a = cond_a;
         out.det_a = det;
         out.sin_bt = [ch[0].sin_bt, ch[1].sin_bt, ch[2].sin_bt];
+        out.theta_ddot = [ch[0].rates[2], ch[1].rates[2], ch[2].rates[2]];
         if FULL {
             // κ(J) = κ(D^−½·A) (metrics::cond_j, redundant: D = b_θ² + b_ζ²)
             let mut xd = a;

@@ -127,7 +127,8 @@ impl<'r> Evaluator<'r> {
     /// Aggregated cost φ (model/docs/MODEL.md §5) of a trajectory given sample by sample through `zeta_at(k)
     /// → (ζ, ζ̇, ζ̈)`, visiting every `stride`-th sample (and the last), each exactly once and in
     /// order. −∞ when any visited sample is singular (see [`SingularityTracker`]: between visited
-    /// samples), unreachable or outside the travel. Allocation-free.
+    /// samples), unreachable or outside the travel. Allocation-free. The current limits do not
+    /// enter it: [`Self::score`] gives the cost with its violation measure.
     ///
     /// The redundant machine is evaluated [`lanes::W`] samples at a time ([`lanes`]), with the
     /// same value to the bit as [`Self::cost_scalar`].
@@ -135,22 +136,41 @@ impl<'r> Evaluator<'r> {
     where
         F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
     {
+        self.score(task, settings, stride, zeta_at).cost
+    }
+
+    /// The cost φ of [`Self::cost`] and the trajectory's violation measure V
+    /// (model/docs/MODEL.md §7): 0 when every visited sample is regular, inside the travel and
+    /// within every drive's peak and RMS current limits; else how far from feasible it is.
+    /// Allocation-free.
+    pub fn score<F>(&self, task: &Task, settings: &Settings, stride: usize, zeta_at: F) -> Score
+    where
+        F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
+    {
         if self.actuation.is_redundant() {
-            self.cost_lanes(task, settings, stride, zeta_at)
+            self.score_lanes(task, settings, stride, zeta_at)
         } else {
-            self.cost_scalar(task, settings, stride, zeta_at)
+            self.score_scalar(task, settings, stride, zeta_at)
         }
     }
 
     /// [`Self::cost`] evaluated one sample at a time: the reference the lane path is tested
     /// against, and the 3RRR's path. Allocation-free.
-    pub fn cost_scalar<F>(
+    pub fn cost_scalar<F>(&self, task: &Task, settings: &Settings, stride: usize, zeta_at: F) -> f64
+    where
+        F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
+    {
+        self.score_scalar(task, settings, stride, zeta_at).cost
+    }
+
+    /// [`Self::score`] one sample at a time.
+    pub fn score_scalar<F>(
         &self,
         task: &Task,
         settings: &Settings,
         stride: usize,
         mut zeta_at: F,
-    ) -> f64
+    ) -> Score
     where
         F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
     {
@@ -173,14 +193,14 @@ impl<'r> Evaluator<'r> {
                 &mut tracker,
                 &mut acc,
             ) {
-                return f64::NEG_INFINITY;
+                return Score::singular(k, n);
             }
             if k + 1 >= n {
                 break;
             }
             k = (k + stride).min(n - 1);
         }
-        acc.cost(settings)
+        acc.score(self.robot, settings, self.inputs())
     }
 
     /// One visited sample of the cost pass by the scalar path: false when it is singular,
@@ -206,12 +226,31 @@ impl<'r> Evaluator<'r> {
         if tracker.observe(s, settings).any() {
             return false;
         }
+        let zdd = if self.actuation.is_redundant() {
+            *zdd
+        } else {
+            [0.0; 3]
+        };
         acc.add(&s.phi, &s.torque[..self.inputs()]);
+        acc.add_currents(
+            self.robot,
+            settings,
+            &s.torque,
+            &s.rates.theta_ddot,
+            &zdd,
+            self.inputs(),
+        );
         true
     }
 
-    /// The lane path of [`Self::cost`] (redundant actuation).
-    fn cost_lanes<F>(&self, task: &Task, settings: &Settings, stride: usize, mut zeta_at: F) -> f64
+    /// The lane path of [`Self::score`] (redundant actuation).
+    fn score_lanes<F>(
+        &self,
+        task: &Task,
+        settings: &Settings,
+        stride: usize,
+        mut zeta_at: F,
+    ) -> Score
     where
         F: FnMut(usize) -> ([f64; 3], [f64; 3], [f64; 3]),
     {
@@ -262,11 +301,13 @@ impl<'r> Evaluator<'r> {
                         .observe_values(out.det_a.0[l], sin_bt, out.cond_a.0[l], settings)
                         .any()
                     {
-                        return f64::NEG_INFINITY;
+                        return Score::singular(idx[l], n);
                     }
                     let phi: [f64; 5] = std::array::from_fn(|m| out.phi[m].0[l]);
                     let torque: [f64; 6] = std::array::from_fn(|j| out.torque[j].0[l]);
+                    let tdd: [f64; 3] = std::array::from_fn(|i| out.theta_ddot[i].0[l]);
                     acc.add(&phi, &torque);
+                    acc.add_currents(self.robot, settings, &torque, &tdd, &zs[l].2, 6);
                 } else {
                     let (z, zd, zdd) = &zs[l];
                     if !self.cost_sample_scalar(
@@ -280,20 +321,90 @@ impl<'r> Evaluator<'r> {
                         &mut tracker,
                         &mut acc,
                     ) {
-                        return f64::NEG_INFINITY;
+                        return Score::singular(idx[l], n);
                     }
                 }
             }
         }
-        acc.cost(settings)
+        acc.score(self.robot, settings, 6)
     }
 }
 
-/// The running sums of the cost pass: Σ φ1..φ5, the count of samples and max ‖τ‖∞.
+/// The violation measure of a trajectory that meets a singularity, leaves the workspace or the
+/// travel: larger than any current excess, so that every such trajectory ranks below every one
+/// that only asks too much current (model/docs/MODEL.md §7).
+pub const SINGULAR_VIOLATION: f64 = 1e6;
+
+/// What the cost pass says of a trajectory: its cost φ (−∞ where a sample is singular,
+/// unreachable or outside the travel) and its violation measure V ≥ 0 (0: feasible).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Score {
+    /// φ (dimensionless; larger is better).
+    pub cost: f64,
+    /// V (dimensionless): 0 when feasible; the sum over inputs of the relative excesses of the
+    /// peak and RMS currents over their limits; [`SINGULAR_VIOLATION`] plus the fraction of
+    /// the task left after the first singular sample.
+    pub violation: f64,
+}
+
+impl Score {
+    /// An unconstrained objective value: feasible where finite, infinitely violating where −∞
+    /// or NaN (two such points rank equal).
+    pub fn unconstrained(cost: f64) -> Score {
+        Score {
+            cost: if cost.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                cost
+            },
+            violation: if cost.is_finite() { 0.0 } else { f64::INFINITY },
+        }
+    }
+
+    /// A trajectory singular (or out of reach or travel) first at sample `k` of `n`.
+    pub fn singular(k: usize, n: usize) -> Score {
+        let left = if n > 1 {
+            (n - 1 - k.min(n - 1)) as f64 / (n - 1) as f64
+        } else {
+            1.0
+        };
+        Score {
+            cost: f64::NEG_INFINITY,
+            violation: SINGULAR_VIOLATION * (1.0 + left),
+        }
+    }
+
+    /// Within every limit.
+    pub fn is_feasible(&self) -> bool {
+        self.violation == 0.0
+    }
+
+    /// Deb's feasibility rules (model/docs/MODEL.md §7): a feasible point beats an infeasible
+    /// one, two feasible points rank by cost, two infeasible ones by violation. True when
+    /// `self` ranks at least as well as `other`.
+    pub fn at_least(&self, other: &Score) -> bool {
+        match (self.is_feasible(), other.is_feasible()) {
+            (true, true) => self.cost >= other.cost,
+            (true, false) => true,
+            (false, true) => false,
+            (false, false) => self.violation <= other.violation,
+        }
+    }
+
+    /// Strictly better than `other` by Deb's rules.
+    pub fn better(&self, other: &Score) -> bool {
+        !other.at_least(self)
+    }
+}
+
+/// The running sums of the cost pass: Σ φ1..φ5, the count of samples, max ‖τ‖∞ and, per
+/// input, the largest |I| and Σ I² of the checked currents.
 struct CostSums {
     sums: [f64; 5],
     count: usize,
     max_tau: f64,
+    peak: [f64; 6],
+    sq: [f64; 6],
 }
 
 impl CostSums {
@@ -302,6 +413,8 @@ impl CostSums {
             sums: [0.0; 5],
             count: 0,
             max_tau: 0.0,
+            peak: [0.0; 6],
+            sq: [0.0; 6],
         }
     }
 
@@ -317,6 +430,27 @@ impl CostSums {
         self.max_tau = self.max_tau.max(t);
     }
 
+    /// The same sample's currents (A) as the plan checks them (`settings.current_check`), from
+    /// its torques τ (N·m or N), θ̈ and ζ̈ (ζ̈ zero for the 3RRR), for the first `ni` inputs.
+    #[inline]
+    fn add_currents(
+        &mut self,
+        robot: &Robot,
+        settings: &Settings,
+        torque: &[f64; 6],
+        theta_ddot: &[f64; 3],
+        zeta_ddot: &[f64; 3],
+        ni: usize,
+    ) {
+        let (mech, rotor) = crate::dynamics::currents(robot, torque, theta_ddot, zeta_ddot);
+        let total = settings.current_check == crate::settings::CurrentCheck::Total;
+        for j in 0..ni {
+            let i = if total { mech[j] + rotor[j] } else { mech[j] };
+            self.peak[j] = self.peak[j].max(i.abs());
+            self.sq[j] += i * i;
+        }
+    }
+
     /// φ = Σ c_k·mean(φ_k) − c6·max ‖τ‖∞, −∞ for NaN.
     fn cost(&self, settings: &Settings) -> f64 {
         let c = settings.weights.as_array();
@@ -328,6 +462,29 @@ impl CostSums {
             f64::NEG_INFINITY
         } else {
             phi
+        }
+    }
+
+    /// The cost and the current part of the violation measure over the first `ni` inputs:
+    /// Σⱼ max(0, peakⱼ/I_peak,ⱼ − 1) + max(0, rmsⱼ/I_cont,ⱼ − 1).
+    fn score(&self, robot: &Robot, settings: &Settings, ni: usize) -> Score {
+        let mut v = 0.0;
+        for j in 0..ni {
+            let act = if j < 3 {
+                &robot.chains[j].revolute
+            } else {
+                &robot.chains[j - 3].prismatic
+            };
+            let rms = (self.sq[j] / self.count.max(1) as f64).sqrt();
+            v += (self.peak[j] / act.current_peak - 1.0).max(0.0);
+            v += (rms / act.current_continuous - 1.0).max(0.0);
+        }
+        if v.is_nan() {
+            v = SINGULAR_VIOLATION;
+        }
+        Score {
+            cost: self.cost(settings),
+            violation: v,
         }
     }
 }

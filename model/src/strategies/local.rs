@@ -326,6 +326,10 @@ pub fn local_reference(
     let mut status = SolverStatus::Converged;
     let mut message = None;
     let mut integrated = n - 1;
+    let mut limited_samples = 0u64;
+    let mut first_limited: Option<usize> = None;
+    let mut capped_samples = 0u64;
+    let mut first_capped: Option<usize> = None;
     ctl.set_budgeted();
     for k in 0..n - 1 {
         match ctl.should_stop() {
@@ -419,19 +423,43 @@ pub fn local_reference(
             steps_here += 1;
             substeps += 1;
             if steps_here >= o.max_substeps_per_sample && tau < dt * (1.0 - 1e-12) {
-                status = SolverStatus::MaxIterations;
-                if message.is_none() {
-                    message = Some(format!("sub-step cap reached at sample {k}"));
-                }
+                // the cap is a rate limit: the carriages move at most max_substeps_per_sample ×
+                // max_step per sample, and the rest of this sample's flow is dropped
+                capped_samples += 1;
+                first_capped.get_or_insert(k);
                 break;
             }
         }
+        // The drives' peak currents bound the step (model/docs/MODEL.md §7): sample k's ζ̈ is
+        // now known, and a proposal that asks too much current is scaled back toward coasting.
+        let (chosen, limited) = limit_step(&ev, settings, task, k, &zeta, z, &lo, &hi);
+        if limited {
+            limited_samples += 1;
+            first_limited.get_or_insert(k);
+        }
+        z = chosen;
         zeta.push(z);
         if k % 16 == 0 {
             progress((k + 1) as f64 / (n - 1) as f64);
         }
     }
     progress(1.0);
+    let mut notes: Vec<String> = message.into_iter().collect();
+    if let Some(k) = first_capped {
+        notes.push(format!(
+            "the sub-step cap limited the carriage rate on {capped_samples} samples (first at {k})"
+        ));
+    }
+    if let Some(k) = first_limited {
+        notes.push(format!(
+            "the peak current limits scaled the step back on {limited_samples} samples (first at {k})"
+        ));
+    }
+    let message = if notes.is_empty() {
+        None
+    } else {
+        Some(notes.join("; "))
+    };
     Ok(LocalRun {
         zeta,
         report: StageReport {
@@ -445,13 +473,149 @@ pub fn local_reference(
     })
 }
 
+/// Σⱼ max(0, |Iⱼ|/I_peak,ⱼ − 1) at sample `k` of `task` with the carriages at `cur` and their
+/// rates by the central differences of [`Carriage::from_positions`] (`prev`, `next`: the
+/// neighbouring samples), the currents as `settings.current_check` checks them. 0 where the
+/// sample has no quantities: a singular position is no current excess, and the plan reports it.
+#[allow(clippy::too_many_arguments)]
+fn peak_excess(
+    ev: &Evaluator,
+    settings: &Settings,
+    task: &Task,
+    k: usize,
+    prev: &[f64; 3],
+    cur: &[f64; 3],
+    next: &[f64; 3],
+) -> f64 {
+    let dt = task.dt;
+    let zd: [f64; 3] = std::array::from_fn(|i| (next[i] - prev[i]) / (2.0 * dt));
+    let zdd: [f64; 3] = std::array::from_fn(|i| (next[i] - 2.0 * cur[i] + prev[i]) / (dt * dt));
+    let Ok(s) = ev.sample(
+        &task.pose[k],
+        &task.pose_dot[k],
+        &task.pose_ddot[k],
+        cur,
+        &zd,
+        &zdd,
+    ) else {
+        return 0.0;
+    };
+    let total = settings.current_check == crate::settings::CurrentCheck::Total;
+    let robot = ev.robot();
+    let mut v = 0.0;
+    for j in 0..6 {
+        let act = if j < 3 {
+            &robot.chains[j].revolute
+        } else {
+            &robot.chains[j - 3].prismatic
+        };
+        let i = if total {
+            s.current[j] + s.current_rotor[j]
+        } else {
+            s.current[j]
+        };
+        v += (i.abs() / act.current_peak - 1.0).max(0.0);
+    }
+    v
+}
+
+/// The carriage position at sample k + 1 given the flow's `proposal` (model/docs/MODEL.md §7):
+/// the proposal where sample k (and, when k + 1 is the last sample, that one too) stays within
+/// every drive's peak current; else the first of the proposal scaled back toward coasting
+/// (ζ̈ = 0 at sample k) by ½ and ¼, coasting, half-braking and holding that does; else the one
+/// that exceeds least. It looks at sample k alone, whose ζ̈ the choice sets: no look-ahead.
+/// Returns the position and whether it was limited.
+#[allow(clippy::too_many_arguments)]
+fn limit_step(
+    ev: &Evaluator,
+    settings: &Settings,
+    task: &Task,
+    k: usize,
+    zeta: &[[f64; 3]],
+    proposal: [f64; 3],
+    lo: &[f64; 3],
+    hi: &[f64; 3],
+) -> ([f64; 3], bool) {
+    let cur = zeta[k];
+    let prev = zeta[k.saturating_sub(1)];
+    let last = k + 2 == task.len();
+    let excess = |next: &[f64; 3]| {
+        let mut v = peak_excess(ev, settings, task, k, &prev, &cur, next);
+        if last {
+            // the last sample rests on ζ(N+1) = ζ(N)
+            v += peak_excess(ev, settings, task, k + 1, &cur, next, next);
+        }
+        v
+    };
+    let v0 = excess(&proposal);
+    if v0 == 0.0 {
+        return (proposal, false);
+    }
+    let coast: [f64; 3] = std::array::from_fn(|i| (2.0 * cur[i] - prev[i]).clamp(lo[i], hi[i]));
+    let toward = |a: &[f64; 3], b: &[f64; 3], w: f64| -> [f64; 3] {
+        std::array::from_fn(|i| a[i] + w * (b[i] - a[i]))
+    };
+    let mut best = (proposal, v0);
+    for c in [
+        toward(&coast, &proposal, 0.5),
+        toward(&coast, &proposal, 0.25),
+        coast,
+        toward(&cur, &coast, 0.5),
+        cur,
+    ] {
+        let v = excess(&c);
+        if v == 0.0 {
+            return (c, true);
+        }
+        if v < best.1 {
+            best = (c, v);
+        }
+    }
+    (best.0, true)
+}
+
 /// The local strategy: stage 1 alone, ζ̇ and ζ̈ by central differences of the samples.
 pub fn local(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl) -> Result<Plan> {
     let start = Instant::now();
     let run = local_reference(robot, task, settings, ctl, |p| ctl.set_progress(0.95 * p))?;
+    Ok(local_plan(robot, task, settings, run, start))
+}
+
+/// The local strategy's plan from its integration `run` (started at `start`): the integrated
+/// motion, or the held carriages where that is better by Deb's rules.
+pub(crate) fn local_plan(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    run: LocalRun,
+    start: Instant,
+) -> Plan {
     let carriage = Carriage::from_positions(run.zeta, task.dt);
     let ev = Evaluator::new(robot, Actuation::Redundant);
     let mut plan = ev.plan(task, &carriage, settings, "local");
+    let mut message = run.report.message;
+    if !plan.feasible {
+        // never worse than holding the carriages (model/docs/MODEL.md §7)
+        let held = super::held_plan(robot, task, settings, "local");
+        if held.score().better(&plan.score()) {
+            let why = format!(
+                "the integrated motion breaks {} limit(s) (first: {}); the carriages hold at \
+                 zeta_lock instead, which {}",
+                plan.violations.len(),
+                plan.violations[0].message,
+                if held.feasible {
+                    "is feasible"
+                } else {
+                    "violates less"
+                }
+            );
+            message = Some(match message {
+                Some(m) => format!("{m}; {why}"),
+                None => why,
+            });
+            plan = held;
+        }
+    }
     plan.solver = SolverReport {
         status: run.report.status,
         iterations: run.report.iterations,
@@ -461,9 +625,10 @@ pub fn local(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl
         x: None,
         stage1: None,
         stage2: None,
-        message: run.report.message,
+        message,
+        candidates: None,
     };
-    Ok(plan)
+    plan
 }
 
 #[cfg(test)]

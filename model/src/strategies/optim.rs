@@ -9,6 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::control::{SolveControl, StopReason};
+use crate::eval::Score;
 
 /// Outcome of a run.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,8 +34,9 @@ fn clamp_box<const D: usize>(x: &mut [f64; D], lo: &[f64; D], hi: &[f64; D]) {
     }
 }
 
-/// Differential evolution DE/rand/1/bin, maximising `f` in the box [lo, hi].
+/// Differential evolution DE/rand/1/bin, maximising `f` in the box [lo, hi] (−∞: infeasible).
 /// `seeds` are added to the initial population (the rest is Latin-hypercube sampled).
+/// [`differential_evolution_ranked`] with every finite value feasible.
 #[allow(clippy::too_many_arguments)]
 pub fn differential_evolution<const D: usize, F: FnMut(&[f64; D]) -> f64>(
     mut f: F,
@@ -46,8 +48,52 @@ pub fn differential_evolution<const D: usize, F: FnMut(&[f64; D]) -> f64>(
     max_evaluations: u64,
     seed: u64,
     ctl: &SolveControl,
-    mut progress: impl FnMut(f64),
+    progress: impl FnMut(f64),
 ) -> Result<OptimResult<D>, StopReason> {
+    differential_evolution_ranked(
+        |x| Score::unconstrained(f(x)),
+        lo,
+        hi,
+        seeds,
+        population,
+        generations,
+        max_evaluations,
+        seed,
+        ctl,
+        progress,
+    )
+    .map(|r| r.best)
+}
+
+/// What [`differential_evolution_ranked`] ends with.
+#[derive(Debug, Clone)]
+pub struct Ranked<const D: usize> {
+    /// The best member (`f`: its cost).
+    pub best: OptimResult<D>,
+    /// Its score (cost and violation measure).
+    pub score: Score,
+    /// The final population and scores, best first by Deb's rules.
+    pub population: Vec<([f64; D], Score)>,
+}
+
+/// Differential evolution DE/rand/1/bin in the box [lo, hi] under Deb's feasibility rules
+/// ([`Score::at_least`]): a trial replaces its target when it ranks at least as well, so the
+/// population first moves toward feasibility (smaller violation) and then, among feasible
+/// points, toward larger cost. `seeds` are added to the initial population (the rest is
+/// Latin-hypercube sampled).
+#[allow(clippy::too_many_arguments)]
+pub fn differential_evolution_ranked<const D: usize, F: FnMut(&[f64; D]) -> Score>(
+    mut f: F,
+    lo: &[f64; D],
+    hi: &[f64; D],
+    seeds: &[[f64; D]],
+    population: usize,
+    generations: u64,
+    max_evaluations: u64,
+    seed: u64,
+    ctl: &SolveControl,
+    mut progress: impl FnMut(f64),
+) -> Result<Ranked<D>, StopReason> {
     let np = population.max(4);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut pop: Vec<[f64; D]> = Vec::with_capacity(np);
@@ -77,7 +123,7 @@ pub fn differential_evolution<const D: usize, F: FnMut(&[f64; D]) -> f64>(
     }
     perms.clear();
     let mut evals = 0u64;
-    let mut fit: Vec<f64> = Vec::with_capacity(np);
+    let mut fit: Vec<Score> = Vec::with_capacity(np);
     let mut time_limit = false;
     for x in &pop {
         match ctl.should_stop() {
@@ -93,7 +139,7 @@ pub fn differential_evolution<const D: usize, F: FnMut(&[f64; D]) -> f64>(
     }
     // members not evaluated before the deadline count as infeasible (never the best unless
     // none was evaluated)
-    fit.resize(np, f64::NEG_INFINITY);
+    fit.resize(np, Score::unconstrained(f64::NEG_INFINITY));
     let (cr, fw) = (0.9, 0.7);
     let mut gens = 0;
     let mut converged = false;
@@ -145,36 +191,46 @@ pub fn differential_evolution<const D: usize, F: FnMut(&[f64; D]) -> f64>(
             clamp_box(&mut y, lo, hi);
             let fy = f(&y);
             evals += 1;
-            if fy >= fit[m] || fit[m] == f64::NEG_INFINITY {
+            if fy.at_least(&fit[m]) {
                 pop[m] = y;
                 fit[m] = fy;
             }
         }
         progress(gens as f64 / generations as f64);
-        // converged when the finite fitnesses agree to 1e-10 relative
-        let finite: Vec<f64> = fit.iter().copied().filter(|v| v.is_finite()).collect();
-        if finite.len() == np {
-            let best = finite.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            let worst = finite.iter().cloned().fold(f64::INFINITY, f64::min);
+        // converged when every member is feasible and the costs agree to 1e-10 relative
+        if fit.iter().all(|s| s.is_feasible() && s.cost.is_finite()) {
+            let finite = fit.iter().map(|s| s.cost);
+            let best = finite.clone().fold(f64::NEG_INFINITY, f64::max);
+            let worst = finite.fold(f64::INFINITY, f64::min);
             if (best - worst).abs() <= 1e-10 * best.abs().max(1e-12) {
                 converged = true;
                 break;
             }
         }
     }
-    let mut bi = 0;
-    for m in 1..np {
-        if fit[m] > fit[bi] {
-            bi = m;
+    let mut ranked: Vec<([f64; D], Score)> = pop.into_iter().zip(fit).collect();
+    // best first; a stable sort keeps the earlier member among equals
+    ranked.sort_by(|a, b| {
+        if a.1.better(&b.1) {
+            std::cmp::Ordering::Less
+        } else if b.1.better(&a.1) {
+            std::cmp::Ordering::Greater
+        } else {
+            std::cmp::Ordering::Equal
         }
-    }
-    Ok(OptimResult {
-        x: pop[bi],
-        f: fit[bi],
-        evaluations: evals,
-        iterations: gens,
-        converged,
-        time_limit,
+    });
+    let (x, score) = ranked[0];
+    Ok(Ranked {
+        best: OptimResult {
+            x,
+            f: score.cost,
+            evaluations: evals,
+            iterations: gens,
+            converged,
+            time_limit,
+        },
+        score,
+        population: ranked,
     })
 }
 

@@ -8,8 +8,9 @@ use std::time::Instant;
 
 use crate::carriage::Carriage;
 use crate::control::SolveControl;
+use crate::control::StopReason;
 use crate::ddp::{BoxDdp, CarriageProblem, ProblemSpec};
-use crate::error::Result;
+use crate::error::{ModelError, Result};
 use crate::eval::{Actuation, Evaluator};
 use crate::plan::{Plan, SolverReport, SolverStatus, StageReport};
 use crate::robot::Robot;
@@ -33,18 +34,19 @@ fn worse(a: SolverStatus, b: SolverStatus) -> SolverStatus {
     }
 }
 
-/// Plan by the two-stage strategy.
-pub fn two_stage(
+/// Stage 2 at tracking weight `c_r`: each carriage smoothed by the box-DDP toward `reference`,
+/// inside its travel less a margin of 10⁻⁶ of it (the plan requires ζ strictly inside).
+fn smooth(
     robot: &Robot,
     task: &Task,
     settings: &Settings,
     ctl: &SolveControl,
-) -> Result<Plan> {
-    let start = Instant::now();
-    let run = local_reference(robot, task, settings, ctl, |p| ctl.set_progress(0.85 * p))?;
-    let n = task.len();
+    ddp: &mut BoxDdp,
+    reference_zeta: &[[f64; 3]],
+    c_r: f64,
+) -> Result<(Vec<[f64; 3]>, StageReport)> {
     let t2 = Instant::now();
-    let mut ddp = BoxDdp::new(n);
+    let n = task.len();
     let mut reference = vec![0.0; n];
     let mut zeta = vec![[0.0; 3]; n];
     let mut status2 = SolverStatus::Converged;
@@ -53,19 +55,20 @@ pub fn two_stage(
     let mut notes = Vec::new();
     for i in 0..3 {
         for k in 0..n {
-            reference[k] = run.zeta[k][i];
+            reference[k] = reference_zeta[k][i];
         }
         let ch = &robot.chains[i];
+        let margin = 1e-6 * (ch.zeta_max - ch.zeta_min);
         // The one check of this carriage's problem (the weights with Δt; the rest is valid by
         // construction of the settings, robot and task).
         let problem = CarriageProblem::new(ProblemSpec {
             reference: &reference,
             dt: task.dt,
-            c_r: settings.c_r,
+            c_r,
             c_a: settings.c_a,
             c_j: settings.c_j,
-            lower: ch.zeta_min,
-            upper: ch.zeta_max,
+            lower: ch.zeta_min + margin,
+            upper: ch.zeta_max - margin,
         })?;
         let rep = ddp.solve(&problem, &settings.ddp, ctl)?;
         status2 = worse(status2, rep.status);
@@ -81,9 +84,8 @@ pub fn two_stage(
         for (z, &s) in zeta.iter_mut().zip(ddp.solution()) {
             z[i] = s;
         }
-        ctl.set_progress(0.85 + 0.1 * (i + 1) as f64 / 3.0);
     }
-    let stage2 = StageReport {
+    let report = StageReport {
         status: status2,
         iterations: iters2,
         evaluations: evals2,
@@ -95,10 +97,148 @@ pub fn two_stage(
             Some(notes.join("; "))
         },
     };
-    ctl.set_progress(0.95);
-    let carriage = Carriage::from_positions(zeta, task.dt);
+    Ok((zeta, report))
+}
+
+/// Multipliers of c_r tried when stage 2 at the settings' c_r breaks a limit: more tracking
+/// (toward stage 1, which the local scheme kept within the peak currents) and more smoothing
+/// (lower accelerations, where stage 1 itself is infeasible).
+const REPAIR_WEIGHTS: [f64; 6] = [10.0, 100.0, 1e3, 1e4, 0.1, 0.01];
+
+/// Plan by the two-stage strategy (model/docs/MODEL.md §6, §7). Stage 2 is the QP of §6 at the
+/// settings' c_r wherever that plan is within every limit. Where it is not, it is solved again
+/// with c_r scaled by each of [`REPAIR_WEIGHTS`] (each still that QP, at another weight, at rest
+/// at both ends), and the plan is the best by Deb's rules of those, the stage-1 motion itself and
+/// the held carriages (feasible first, then by cost). So stage 2 never makes a feasible
+/// stage 1 infeasible, and it repairs an infeasible stage 1 where a smoother motion is feasible.
+pub fn two_stage(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+) -> Result<Plan> {
+    let start = Instant::now();
+    let run = local_reference(robot, task, settings, ctl, |p| ctl.set_progress(0.85 * p))?;
+    two_stage_from(robot, task, settings, ctl, run, start)
+}
+
+/// [`two_stage`] given its stage 1 `run` (started at `start`).
+pub(crate) fn two_stage_from(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &SolveControl,
+    run: super::LocalRun,
+    start: Instant,
+) -> Result<Plan> {
+    let n = task.len();
+    let mut ddp = BoxDdp::new(n);
     let ev = Evaluator::new(robot, Actuation::Redundant);
-    let mut plan = ev.plan(task, &carriage, settings, "two_stage");
+    // The local strategy's plan of the same integration: the integrated motion, or the held
+    // carriages where those rank better.
+    let stage1 = super::local::local_plan(robot, task, settings, run.clone(), start);
+    let stage1_held = stage1.zeta != run.zeta;
+    let (zeta, mut stage2) = smooth(
+        robot,
+        task,
+        settings,
+        ctl,
+        &mut ddp,
+        &run.zeta,
+        settings.c_r,
+    )?;
+    ctl.set_progress(0.95);
+    let mut plan = ev.plan(
+        task,
+        &Carriage::from_positions(zeta, task.dt),
+        settings,
+        "two_stage",
+    );
+    let stopped = match ctl.should_stop() {
+        Some(StopReason::Cancelled) => return Err(ModelError::Stopped(StopReason::Cancelled)),
+        Some(StopReason::Deadline) => true,
+        None => false,
+    };
+    if !plan.feasible && !stopped {
+        let first = plan.violations[0].message.clone();
+        let mut how = None;
+        for w in REPAIR_WEIGHTS {
+            if ctl.should_stop().is_some() {
+                break;
+            }
+            // a weight this sample period cannot take is skipped, not an error
+            let (z, rep) = match smooth(
+                robot,
+                task,
+                settings,
+                ctl,
+                &mut ddp,
+                &run.zeta,
+                settings.c_r * w,
+            ) {
+                Ok(r) => r,
+                Err(ModelError::Stopped(StopReason::Cancelled)) => {
+                    return Err(ModelError::Stopped(StopReason::Cancelled))
+                }
+                Err(_) => continue,
+            };
+            stage2.iterations += rep.iterations;
+            stage2.evaluations += rep.evaluations;
+            stage2.status = worse(stage2.status, rep.status);
+            let p = ev.plan(
+                task,
+                &Carriage::from_positions(z, task.dt),
+                settings,
+                "two_stage",
+            );
+            if p.score().better(&plan.score()) {
+                plan = p;
+                how = Some(format!("stage 2 solved again at c_r × {w}"));
+            }
+        }
+        {
+            if stage1.score().better(&plan.score()) {
+                plan = stage1.clone();
+                plan.strategy = "two_stage".into();
+                how = Some("the stage-1 motion kept as it is".into());
+            }
+            let held = super::held_plan(robot, task, settings, "two_stage");
+            if held.score().better(&plan.score()) {
+                plan = held;
+                how = Some("the carriages held at zeta_lock".into());
+            }
+        }
+        let note = format!(
+            "at c_r = {} stage 2 breaks a limit ({first}); {}",
+            settings.c_r,
+            match &how {
+                Some(h) if plan.feasible => format!("{h}: feasible"),
+                Some(h) => format!("{h}: violates least"),
+                None => "nothing found violates less".into(),
+            }
+        );
+        stage2.message = Some(match stage2.message.take() {
+            Some(m) => format!("{m}; {note}"),
+            None => note,
+        });
+    }
+    if stage1_held && stage1.score().at_least(&plan.score()) && !stopped {
+        // the integrated motion broke limits the held carriages keep: a plan smoothed toward
+        // it may be within the limits only by pressing on the travel (φ3 → −∞); the held
+        // carriages are the better plan
+        let note = format!(
+            "stage 1 breaks limits the held carriages keep, and the held carriages rank better \
+             (cost {:.6} against {:.6}): they are the plan",
+            stage1.cost, plan.cost
+        );
+        stage2.message = Some(match stage2.message.take() {
+            Some(m) => format!("{m}; {note}"),
+            None => note,
+        });
+        plan = stage1.clone();
+        plan.strategy = "two_stage".into();
+    }
+    stage2.wall_time_s = start.elapsed().as_secs_f64() - run.report.wall_time_s;
     plan.reference_zeta = Some(run.zeta);
     plan.solver = SolverReport {
         status: worse(run.report.status, stage2.status),
@@ -110,6 +250,7 @@ pub fn two_stage(
         stage1: Some(run.report),
         stage2: Some(stage2),
         message: None,
+        candidates: None,
     };
     Ok(plan)
 }

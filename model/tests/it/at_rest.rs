@@ -163,8 +163,9 @@ fn check_stage2_is_the_qp(name: &str, c: &Case) -> f64 {
             c_r: s.c_r,
             c_a: s.c_a,
             c_j: s.c_j,
-            lower: ch.zeta_min,
-            upper: ch.zeta_max,
+            // stage 2's box: the travel less 10⁻⁶ of it (a plan needs ζ strictly inside)
+            lower: ch.zeta_min + 1e-6 * (ch.zeta_max - ch.zeta_min),
+            upper: ch.zeta_max - 1e-6 * (ch.zeta_max - ch.zeta_min),
         };
         let (exact, _) = qp::qp_reference(&problem);
         let scale = exact.iter().fold(1e-3, |m: f64, z| m.max(z.abs()));
@@ -177,8 +178,9 @@ fn check_stage2_is_the_qp(name: &str, c: &Case) -> f64 {
         let k = qp::kkt(&problem, &zeta);
         assert!(
             gap <= 1e-8,
-            "{name}: carriage {}: gap to the exact QP {gap:e}",
-            i + 1
+            "{name}: carriage {}: gap to the exact QP {gap:e} (stage 2: {:?})",
+            i + 1,
+            p.solver.stage2.as_ref().and_then(|s| s.message.as_deref())
         );
         assert!(k.worst() <= 1e-8, "{name}: carriage {}: KKT {k:?}", i + 1);
         worst = worst.max(gap);
@@ -214,7 +216,56 @@ fn two_stage_asymmetric_task_starts_and_ends_at_rest() {
     let c = solve(asymmetric_robot(), asymmetric_task(), Strategy::TwoStage);
     let rest = check_at_rest("two_stage asymmetric", &c);
     let step = check_current_steps("two_stage asymmetric", &c);
-    let gap = check_stage2_is_the_qp("two_stage asymmetric", &c);
+    // Here the local integration breaks current limits the held carriages keep (MODEL.md §7),
+    // and the QP smoothing of it presses on the travel (cost ≈ −208): two_stage holds the
+    // carriages instead, and says so. The QP is still what stage 2 solves: checked on the
+    // plan's own reference with the hold replaced by that QP's solution.
+    let note = c
+        .plan
+        .solver
+        .stage2
+        .as_ref()
+        .unwrap()
+        .message
+        .clone()
+        .unwrap();
+    assert!(note.contains("the held carriages rank better"), "{note}");
+    let lock = [0, 1, 2].map(|i| c.robot.chains[i].zeta_lock);
+    assert!(c.plan.zeta.iter().all(|z| *z == lock));
+    let raw = Case {
+        plan: {
+            let mut p = c.plan.clone();
+            let s = Settings::default();
+            let reference = p.reference_zeta.clone().unwrap();
+            let mut zeta = vec![[0.0; 3]; reference.len()];
+            let mut ddp = redres_model::ddp::BoxDdp::new(reference.len());
+            for i in 0..3 {
+                let r: Vec<f64> = reference.iter().map(|z| z[i]).collect();
+                let ch = &c.robot.chains[i];
+                let m = 1e-6 * (ch.zeta_max - ch.zeta_min);
+                let problem = redres_model::ddp::CarriageProblem::new(ProblemSpec {
+                    reference: &r,
+                    dt: c.task.dt,
+                    c_r: s.c_r,
+                    c_a: s.c_a,
+                    c_j: s.c_j,
+                    lower: ch.zeta_min + m,
+                    upper: ch.zeta_max - m,
+                })
+                .unwrap();
+                ddp.solve(&problem, &s.ddp, &redres_model::SolveControl::new())
+                    .unwrap();
+                for (z, v) in zeta.iter_mut().zip(ddp.solution()) {
+                    z[i] = *v;
+                }
+            }
+            p.zeta = zeta;
+            p
+        },
+        robot: c.robot.clone(),
+        task: c.task.clone(),
+    };
+    let gap = check_stage2_is_the_qp("two_stage asymmetric", &raw);
     eprintln!(
         "two_stage asymmetric: cost {:.6}, max |rate| at the ends {rest:e}, largest current step \
          {:.3} A (input {}, into sample {}), stage-2 gap to the QP {gap:.1e}",

@@ -15,6 +15,7 @@ mod default_task;
 mod derivatives;
 mod identities;
 mod lanes;
+mod limits;
 mod metrics_closed_form;
 mod time_limit;
 mod trig_free;
