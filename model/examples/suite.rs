@@ -1,4 +1,4 @@
-//! The random-case suite as a benchmark (model/docs/MODEL.md §8, BENCHMARKS.md): every strategy
+//! The random-case suite as a benchmark (model/docs/MODEL.md §10, BENCHMARKS.md): every strategy
 //! on `--cases` machines and tasks of [`redres_model::suite`], and the table of issue 22.
 //!
 //! ```text

@@ -203,7 +203,7 @@ pub struct Candidate {
     #[serde(deserialize_with = "crate::num::de_f64")]
     #[cfg_attr(feature = "openapi", schema(value_type = Option<f64>, required = true))]
     pub cost: f64,
-    /// Its violation measure V (model/docs/MODEL.md §7), 0 when feasible.
+    /// Its violation measure V (model/docs/MODEL.md §9), 0 when feasible.
     pub violation: f64,
     /// Its solver status.
     pub status: SolverStatus,
@@ -383,7 +383,7 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// The violation measure V of this plan (model/docs/MODEL.md §7), from its violations: 0
+    /// The violation measure V of this plan (model/docs/MODEL.md §9), from its violations: 0
     /// when feasible; the sum of the current excesses relative to their limits; or, where a
     /// sample is singular, unreachable or outside the travel,
     /// [`crate::eval::SINGULAR_VIOLATION`] × (1 + the fraction of the task after the first such

@@ -1,6 +1,6 @@
 //! The random-case suite: planar 3PRRR machines and tasks of the kind a lab designs for itself,
 //! drawn reproducibly from a seed, so that every strategy is judged on many machines and not on
-//! the paper's one (model/docs/MODEL.md §8).
+//! the paper's one (model/docs/MODEL.md §10).
 //!
 //! A case perturbs the default prototype ([`Robot::default_prototype`]): geometry ±12 %, masses
 //! and inertias ±30 %, gear ratios ±30 %, torque constants ±20 %, screw leads of 5, 10 or 20 mm,

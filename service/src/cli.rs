@@ -49,7 +49,7 @@ pub enum Command {
         /// Task (JSON).
         #[arg(long)]
         task: PathBuf,
-        /// non_redundant | direct_global | local | two_stage.
+        /// non_redundant | direct_global | local | two_stage | auto (the best of the four).
         #[arg(long)]
         strategy: String,
         /// Settings (JSON); default: the paper's weights (model/docs/MODEL.md §8).

@@ -160,3 +160,27 @@ def test_async_client(server, task):
     # same seed, same settings: the solver is deterministic
     np.testing.assert_array_equal(plans[0].zeta, plans[1].zeta)
     assert len(robot.chains) == 3
+
+
+def test_auto_names_the_winner_and_least_violation_margins_are_data(planner, task):
+    """strategy "auto" returns the best plan of the four and says which won (MODEL.md §6, §9);
+    an infeasible plan carries each violation's margin as data (`excess`, in the limit's units)."""
+    job_id = planner.submit(task, "auto")
+    planner.wait(job_id, progress=False, timeout=300)
+    p = planner.plan(job_id)
+    assert p.strategy == "direct_global"  # the default task's best plan
+    cands = p.model.solver.candidates
+    assert [c.strategy for c in cands] == ["non_redundant", "direct_global", "local", "two_stage"]
+    assert [c.chosen for c in cands] == [False, True, False, False]
+    assert cands[1].feasible and cands[1].cost == pytest.approx(p.model.cost, rel=1e-12)
+    assert not cands[0].feasible and cands[0].violation > 0
+    # the held carriages cross a singularity and overload the drives on the default task
+    nr = planner.submit(task, "non_redundant")
+    planner.wait(nr, progress=False, timeout=120)
+    q = planner.plan(nr).model
+    assert not q.feasible
+    currents = [v for v in q.violations if v.kind.value in ("current_peak", "current_continuous")]
+    assert currents, [v.kind for v in q.violations]
+    for v in currents:
+        assert v.excess == pytest.approx(v.value - v.limit, rel=1e-12)
+        assert v.input in (1, 2, 3)

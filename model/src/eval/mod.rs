@@ -140,7 +140,7 @@ impl<'r> Evaluator<'r> {
     }
 
     /// The cost φ of [`Self::cost`] and the trajectory's violation measure V
-    /// (model/docs/MODEL.md §7): 0 when every visited sample is regular, inside the travel and
+    /// (model/docs/MODEL.md §9): 0 when every visited sample is regular, inside the travel and
     /// within every drive's peak and RMS current limits; else how far from feasible it is.
     /// Allocation-free.
     pub fn score<F>(&self, task: &Task, settings: &Settings, stride: usize, zeta_at: F) -> Score
@@ -332,7 +332,7 @@ impl<'r> Evaluator<'r> {
 
 /// The violation measure of a trajectory that meets a singularity, leaves the workspace or the
 /// travel: larger than any current excess, so that every such trajectory ranks below every one
-/// that only asks too much current (model/docs/MODEL.md §7).
+/// that only asks too much current (model/docs/MODEL.md §9).
 pub const SINGULAR_VIOLATION: f64 = 1e6;
 
 /// What the cost pass says of a trajectory: its cost φ (−∞ where a sample is singular,
@@ -379,7 +379,7 @@ impl Score {
         self.violation == 0.0
     }
 
-    /// Deb's feasibility rules (model/docs/MODEL.md §7): a feasible point beats an infeasible
+    /// Deb's feasibility rules (model/docs/MODEL.md §9): a feasible point beats an infeasible
     /// one, two feasible points rank by cost, two infeasible ones by violation. True when
     /// `self` ranks at least as well as `other`.
     pub fn at_least(&self, other: &Score) -> bool {

@@ -1,7 +1,7 @@
 //! Direct global strategy (model/docs/MODEL.md §6): ζᵢ(t) = ζᵢᴵ + (ζᵢᶠ − ζᵢᴵ)·s(t/T) with the quintic s,
 //! and the six end values chosen to maximise the task cost φ inside the carriage travel.
 //!
-//! The limits are constraints (model/docs/MODEL.md §7): the search maximises φ among the end
+//! The limits are constraints (model/docs/MODEL.md §9): the search maximises φ among the end
 //! values whose motion is regular, inside the travel and within every drive's peak and RMS
 //! current, and only where it finds none returns the one that violates least.
 //!

@@ -430,7 +430,7 @@ pub fn local_reference(
                 break;
             }
         }
-        // The drives' peak currents bound the step (model/docs/MODEL.md §7): sample k's ζ̈ is
+        // The drives' peak currents bound the step (model/docs/MODEL.md §9): sample k's ζ̈ is
         // now known, and a proposal that asks too much current is scaled back toward coasting.
         let (chosen, limited) = limit_step(&ev, settings, task, k, &zeta, z, &lo, &hi);
         if limited {
@@ -519,7 +519,7 @@ fn peak_excess(
     v
 }
 
-/// The carriage position at sample k + 1 given the flow's `proposal` (model/docs/MODEL.md §7):
+/// The carriage position at sample k + 1 given the flow's `proposal` (model/docs/MODEL.md §9):
 /// the proposal where sample k (and, when k + 1 is the last sample, that one too) stays within
 /// every drive's peak current; else the first of the proposal scaled back toward coasting
 /// (ζ̈ = 0 at sample k) by ½ and ¼, coasting, half-braking and holding that does; else the one
@@ -595,7 +595,7 @@ pub(crate) fn local_plan(
     let mut plan = ev.plan(task, &carriage, settings, "local");
     let mut message = run.report.message;
     if !plan.feasible {
-        // never worse than holding the carriages (model/docs/MODEL.md §7)
+        // never worse than holding the carriages (model/docs/MODEL.md §9)
         let held = super::held_plan(robot, task, settings, "local");
         if held.score().better(&plan.score()) {
             let why = format!(

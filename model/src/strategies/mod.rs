@@ -22,7 +22,7 @@ pub use direct_global::{direct_global, direct_global_from};
 pub use local::{local, local_reference, LocalRun};
 pub use two_stage::two_stage;
 
-/// The `auto` strategy (model/docs/MODEL.md §7): non_redundant, direct_global, local and
+/// The `auto` strategy (model/docs/MODEL.md §9): non_redundant, direct_global, local and
 /// two_stage on one budget (the local integration is shared by local and two_stage's stage 1),
 /// and the best plan by Deb's rules: a feasible plan before any infeasible one, the larger cost
 /// among feasible ones, the smaller violation among infeasible ones; ties go to the earlier.
@@ -88,7 +88,7 @@ pub fn auto(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl)
 }
 
 /// The six-input machine with every carriage held at `zeta_lock` (ζ̇ = ζ̈ = 0), evaluated as a
-/// plan named `name`: the fallback no strategy may do worse than (model/docs/MODEL.md §7).
+/// plan named `name`: the fallback no strategy may do worse than (model/docs/MODEL.md §9).
 /// Unlike [`non_redundant`] its carriage drives are inputs, so their holding currents are
 /// checked too.
 pub(crate) fn held_plan(robot: &Robot, task: &Task, settings: &Settings, name: &str) -> Plan {

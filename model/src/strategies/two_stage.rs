@@ -105,7 +105,7 @@ fn smooth(
 /// (lower accelerations, where stage 1 itself is infeasible).
 const REPAIR_WEIGHTS: [f64; 6] = [10.0, 100.0, 1e3, 1e4, 0.1, 0.01];
 
-/// Plan by the two-stage strategy (model/docs/MODEL.md §6, §7). Stage 2 is the QP of §6 at the
+/// Plan by the two-stage strategy (model/docs/MODEL.md §6, §9). Stage 2 is the QP of §6 at the
 /// settings' c_r wherever that plan is within every limit. Where it is not, it is solved again
 /// with c_r scaled by each of [`REPAIR_WEIGHTS`] (each still that QP, at another weight, at rest
 /// at both ends), and the plan is the best by Deb's rules of those, the stage-1 motion itself and

@@ -216,7 +216,7 @@ fn two_stage_asymmetric_task_starts_and_ends_at_rest() {
     let c = solve(asymmetric_robot(), asymmetric_task(), Strategy::TwoStage);
     let rest = check_at_rest("two_stage asymmetric", &c);
     let step = check_current_steps("two_stage asymmetric", &c);
-    // Here the local integration breaks current limits the held carriages keep (MODEL.md §7),
+    // Here the local integration breaks current limits the held carriages keep (MODEL.md §9),
     // and the QP smoothing of it presses on the travel (cost ≈ −208): two_stage holds the
     // carriages instead, and says so. The QP is still what stage 2 solves: checked on the
     // plan's own reference with the hold replaced by that QP's solution.

@@ -217,7 +217,7 @@ fn lane_cost_is_the_scalar_cost_to_the_bit() {
     .unwrap();
     let tasks = [Task::default_task(), short];
     let mut rng = Rng(99);
-    let (mut finite, mut infinite) = (0, 0);
+    let (mut finite, mut infinite, mut over) = (0, 0, 0);
     for robot in [default_robot(), asymmetric_robot()] {
         let ev = Evaluator::new(&robot, Actuation::Redundant);
         for task in &tasks {
@@ -238,6 +238,29 @@ fn lane_cost_is_the_scalar_cost_to_the_bit() {
                     bits(scalar),
                     "cost {lanes} vs {scalar} (stride {stride})"
                 );
+                // the violation measure too, and at full resolution it is the plan's own
+                // (computed from the report's peaks and RMS, an independent pass)
+                let (sl, ss) = (
+                    ev.score(task, &settings, stride, at),
+                    ev.score_scalar(task, &settings, stride, at),
+                );
+                assert_eq!(bits(sl.violation), bits(ss.violation), "stride {stride}");
+                assert_eq!(bits(sl.cost), bits(lanes));
+                if stride == 1 {
+                    let p = ev.plan(task, &c, &settings, "evaluation");
+                    let v = p.violation_measure();
+                    if lanes.is_finite() {
+                        assert!(
+                            (sl.violation - v).abs() <= 1e-12 * v.max(1.0),
+                            "measure {} vs the plan's {v}",
+                            sl.violation
+                        );
+                        assert_eq!(p.feasible, sl.is_feasible());
+                        over += (v > 0.0) as usize;
+                    } else {
+                        assert!(sl.violation >= redres_model::eval::SINGULAR_VIOLATION);
+                    }
+                }
                 if lanes.is_finite() {
                     finite += 1;
                 } else {
@@ -247,8 +270,8 @@ fn lane_cost_is_the_scalar_cost_to_the_bit() {
         }
     }
     assert!(
-        finite > 20 && infinite > 20,
-        "{finite} finite, {infinite} infinite costs"
+        finite > 20 && infinite > 20 && over > 0,
+        "{finite} finite, {infinite} infinite costs, {over} over a current limit"
     );
 }
 

@@ -1,4 +1,4 @@
-//! Limits as constraints (model/docs/MODEL.md §7), on cases of the random suite
+//! Limits as constraints (model/docs/MODEL.md §9), on cases of the random suite
 //! (`redres_model::suite`) where 534ecc1's strategies returned infeasible plans although a
 //! feasible one was within their reach, and over a bounded run of the suite:
 //! - direct_global is feasible wherever the held carriages are (its quintic contains them);
@@ -163,7 +163,7 @@ fn two_stage_is_the_raw_qp_where_no_limit_binds() {
 }
 
 /// A bounded run of the suite (the full table is `examples/suite.rs`): every guarantee of
-/// MODEL.md §7 on every case, and auto is the best plan of the four.
+/// MODEL.md §9 on every case, and auto is the best plan of the four.
 #[test]
 fn every_strategy_keeps_its_guarantees_over_the_suite() {
     let mut feasible_cases = 0;

@@ -30,11 +30,13 @@ export function violationsTable(plan, { compact = false } = {}) {
     h('td', {}, x.input != null ? `${MOTOR_NAMES[x.input - 1] || 'input ' + x.input}${compact ? '' : ' motor'}` : x.chain != null ? `chain ${x.chain}` : '—'),
     h('td', { class: 'num' }, `${fmt(x.value, 4)} ${unit(x)}`),
     h('td', { class: 'num' }, `${fmt(x.limit, 4)} ${unit(x)}`),
+    // the margin: by how much the limit is broken, in its units (absent for a sign change)
+    h('td', { class: 'num', 'data-testid': 'violation-excess' }, x.excess != null ? `+${fmt(x.excess, 4)} ${unit(x)}` : '—'),
     compact ? null : h('td', {}, x.message || '')));
   return h('div', {},
     h('p', { class: 'summary-line' }, Object.entries(byKind).map(([k, n]) => `${n} × ${k}`).join(' · ')),
     h('table', { id: compact ? null : 'violations-table', 'data-testid': compact ? 'violations-table-compact' : 'violations-table', class: `data${compact ? ' compact' : ''}` },
-      h('thead', {}, h('tr', {}, ['kind', compact ? null : 'sample', 't (s)', 'where', 'value', 'limit', compact ? null : 'message'].filter(Boolean).map((x) => h('th', {}, x)))),
+      h('thead', {}, h('tr', {}, ['kind', compact ? null : 'sample', 't (s)', 'where', 'value', 'limit', 'over by', compact ? null : 'message'].filter(Boolean).map((x) => h('th', {}, x)))),
       h('tbody', {}, rows)),
     v.length > 60 ? h('p', { class: 'muted' }, `… and ${v.length - 60} more`) : null);
 }
@@ -45,7 +47,20 @@ export function solverReport(plan) {
   const stage = ([name, st]) => h('tr', {}, h('th', { class: 'nowrap' }, name), h('td', {}, st.status), h('td', { class: 'num' }, st.iterations ?? '—'), h('td', { class: 'num' }, st.evaluations ?? '—'), h('td', { class: 'num' }, st.substeps ?? '—'), h('td', { class: 'num' }, fmt(st.wall_time_s, 3)));
   // the solvers' free-text notes under the table, where a long one can wrap
   const notes = stages.filter(([, st]) => st.message).map(([name, st]) => h('li', {}, h('strong', {}, `${name}: `), st.message));
+  // auto: every strategy it weighed, and which won
+  const cands = Array.isArray(sv.candidates) && sv.candidates.length
+    ? h('table', { class: 'data compact', id: 'auto-candidates', 'data-testid': 'auto-candidates' },
+      h('caption', {}, `auto chose ${plan.strategy}`),
+      h('thead', {}, h('tr', {}, ['strategy', 'feasible', 'cost', 'violation', 'status'].map((x) => h('th', {}, x)))),
+      h('tbody', {}, sv.candidates.map((c) => h('tr', { 'data-strategy': c.strategy, 'data-chosen': String(!!c.chosen), class: c.chosen ? 'chosen' : '' },
+        h('td', {}, `${c.chosen ? '▶ ' : ''}${c.strategy}`),
+        h('td', {}, c.feasible ? '✔' : '✘'),
+        h('td', { class: 'num' }, c.cost == null ? '—' : fmt(c.cost, 6)),
+        h('td', { class: 'num' }, fmt(c.violation, 4)),
+        h('td', {}, c.status)))))
+    : null;
   return h('div', { class: 'table-wrap' },
+    cands,
     h('table', { class: 'data', id: 'solver-report', 'data-testid': 'solver-report' },
       h('thead', {}, h('tr', {}, ['', 'status', 'iterations', 'evaluations', 'sub-steps', 'wall time (s)'].map((x) => h('th', {}, x)))),
       h('tbody', {}, stages.map(stage)),

@@ -137,13 +137,13 @@ export function makePlan({ robot, task, strategy = 'two_stage', zeta0 = [0.03, -
   if (locked) {
     const k = Math.round(0.6 * (N - 1));
     violations.push({ kind: 'parallel_singularity', sample: k, t: tk.t[k], chain: null, value: -0.00012, limit: 0, message: `det A changes sign between samples ${k} and ${k + 1} (t = ${tk.t[k].toFixed(3)} s)` });
-    violations.push({ kind: 'serial_singularity', sample: k + 4, t: tk.t[k + 4], chain: 2, value: 0.004, limit: 0.01, message: `chain 2: |sin(β − θ)| = 0.004 below 0.01 at t = ${tk.t[k + 4].toFixed(3)} s` });
+    violations.push({ kind: 'serial_singularity', sample: k + 4, t: tk.t[k + 4], chain: 2, value: 0.004, limit: 0.01, excess: 0.006, message: `chain 2: |sin(β − θ)| = 0.004 below 0.01 at t = ${tk.t[k + 4].toFixed(3)} s` });
   }
   max_current.forEach((m, j) => {
     const act = j < 3 ? robot.chains[j].revolute_actuator : robot.chains[j - 3].prismatic_actuator;
     if (m > act.current_peak) {
       let kk = 0; for (let k = 0; k < N; k++) if (Math.abs(tot(k, j)) > Math.abs(tot(kk, j))) kk = k;
-      violations.push({ kind: 'current_peak', sample: kk, t: tk.t[kk], input: j + 1, value: m, limit: act.current_peak, message: `input ${j + 1}: |i| = ${m.toFixed(2)} A above the peak limit ${act.current_peak} A` });
+      violations.push({ kind: 'current_peak', sample: kk, t: tk.t[kk], input: j + 1, value: m, limit: act.current_peak, excess: m - act.current_peak, message: `input ${j + 1}: |i| = ${m.toFixed(2)} A above the peak limit ${act.current_peak} A` });
     }
   });
   for (const v of violations) for (const key of Object.keys(v)) if (v[key] == null) delete v[key];

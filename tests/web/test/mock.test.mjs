@@ -70,6 +70,9 @@ test('infeasible plan: badge, violations table, approve disabled', async () => {
   assert.equal(await page.getAttribute('#feasibility-badge', 'data-feasible'), 'false');
   const kinds = await page.$$eval('#violations-table tbody tr', (trs) => trs.map((t) => t.dataset.kind));
   assert.deepEqual(kinds, ['parallel_singularity', 'serial_singularity']);
+  // each violation's margin: none for a sign change, the excess in the limit's units otherwise
+  const over = await page.$$eval('#violations-table tbody [data-testid=violation-excess]', (tds) => tds.map((t) => t.textContent.trim()));
+  assert.deepEqual(over, ['—', '+0.0060']);
   assert.equal(await page.isDisabled('#approve-button'), true);
   await checkPlanView(page, { samples: nr.plan.t.length, motors: 3, robot });
   const pr = await plotFacts(page, 'plot-currents-prismatic');
