@@ -77,6 +77,12 @@ pub enum ViolationKind {
     CurrentPeak,
     /// RMS predicted current over the task above the drive's continuous limit (A).
     CurrentContinuous,
+    /// |joint rate| above the drive's `velocity_max` (rad/s or m/s, at the sample of the
+    /// maximum).
+    RateLimit,
+    /// |joint acceleration| above the drive's `acceleration_max` (rad/s² or m/s², at the sample
+    /// of the maximum).
+    AccelerationLimit,
 }
 
 /// One reason a plan is infeasible.
@@ -394,7 +400,10 @@ impl Plan {
         let mut first_singular: Option<usize> = None;
         for v in &self.violations {
             match v.kind {
-                ViolationKind::CurrentPeak | ViolationKind::CurrentContinuous => {
+                ViolationKind::CurrentPeak
+                | ViolationKind::CurrentContinuous
+                | ViolationKind::RateLimit
+                | ViolationKind::AccelerationLimit => {
                     current += (v.value / v.limit - 1.0).max(0.0);
                 }
                 _ => {

@@ -67,6 +67,15 @@ pub struct ActuatorSpec {
     pub current_continuous: f64,
     /// Drive peak current limit (A), ≥ `current_continuous`.
     pub current_peak: f64,
+    /// Largest joint rate |q̇| the drive may be asked for (rad/s for θ, m/s for ζ: the motor's
+    /// speed limit over the transmission), > 0; absent = no limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(exclusive_minimum = 0.0))]
+    pub velocity_max: Option<f64>,
+    /// Largest joint acceleration |q̈| (rad/s² for θ, m/s² for ζ), > 0; absent = no limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(exclusive_minimum = 0.0))]
+    pub acceleration_max: Option<f64>,
 }
 
 /// One PRRR chain.
@@ -144,6 +153,10 @@ pub struct Actuator {
     pub current_continuous: f64,
     /// Peak current limit (A).
     pub current_peak: f64,
+    /// Joint rate limit (rad/s or m/s), +∞ when not given.
+    pub velocity_max: f64,
+    /// Joint acceleration limit (rad/s² or m/s²), +∞ when not given.
+    pub acceleration_max: f64,
 }
 
 /// Validated link body.
@@ -277,6 +290,14 @@ fn actuator(path: &str, a: &ActuatorSpec, prismatic: bool) -> Result<Actuator> {
             format!("must be >= current_continuous ({})", a.current_continuous),
         ));
     }
+    let limit = |name: &str, v: Option<f64>| -> Result<f64> {
+        match v {
+            Some(v) => positive(&f(name), v),
+            None => Ok(f64::INFINITY),
+        }
+    };
+    let velocity_max = limit("velocity_max", a.velocity_max)?;
+    let acceleration_max = limit("acceleration_max", a.acceleration_max)?;
     Ok(Actuator {
         transmission,
         to_rotor,
@@ -287,6 +308,8 @@ fn actuator(path: &str, a: &ActuatorSpec, prismatic: bool) -> Result<Actuator> {
         has_rotor: a.rotor_inertia.is_some(),
         current_continuous: a.current_continuous,
         current_peak: a.current_peak,
+        velocity_max,
+        acceleration_max,
     })
 }
 

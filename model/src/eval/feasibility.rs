@@ -300,6 +300,51 @@ impl Feasibility {
     }
 }
 
+impl Feasibility {
+    /// Rate and acceleration limits of input `j` (0-based: θ₁..θ₃, ζ₁..ζ₃): `peaks` = the
+    /// largest |q̇| and |q̈| over the task and their samples.
+    pub fn check_rates(&mut self, robot: &Robot, task: &Task, j: usize, peaks: [(f64, usize); 2]) {
+        let (chain, act, name, unit) = if j < 3 {
+            (j, &robot.chains[j].revolute, "θ", "rad")
+        } else {
+            (j - 3, &robot.chains[j - 3].prismatic, "ζ", "m")
+        };
+        for (kind, (value, k), limit, what, per) in [
+            (
+                ViolationKind::RateLimit,
+                peaks[0],
+                act.velocity_max,
+                "rate",
+                "/s",
+            ),
+            (
+                ViolationKind::AccelerationLimit,
+                peaks[1],
+                act.acceleration_max,
+                "acceleration",
+                "/s²",
+            ),
+        ] {
+            if value > limit {
+                self.violations.push(Violation {
+                    kind,
+                    sample: Some(k),
+                    t: Some(task.time(k)),
+                    chain: Some(chain + 1),
+                    input: Some(j + 1),
+                    value,
+                    limit,
+                    excess: Some(value - limit),
+                    message: format!(
+                        "{name}{} needs a {what} of {value:.4} {unit}{per} at sample {k}, above its limit {limit} {unit}{per}",
+                        chain + 1
+                    ),
+                });
+            }
+        }
+    }
+}
+
 fn issue_violation(issue: SampleIssue, k: usize, t: f64, pose: &[f64; 3]) -> Violation {
     match issue {
         SampleIssue::Unreachable(u) => Violation {

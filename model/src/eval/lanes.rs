@@ -193,6 +193,8 @@ pub struct LaneOut {
     pub cond_a: V,
     /// θ̈ᵢ per chain (rad/s²): with the torques, what the predicted currents need.
     pub theta_ddot: [V; 3],
+    /// θ̇ᵢ per chain (rad/s), for the rate limits.
+    pub theta_dot: [V; 3],
     /// Whether the lane took the scalar path's ordinary branches throughout (so its values are
     /// the scalar ones); a lane not ok must be evaluated by the scalar path.
     pub ok: [bool; W],
@@ -235,6 +237,7 @@ impl LaneOut {
             sin_bt: [ZERO; 3],
             cond_a: ZERO,
             theta_ddot: [ZERO; 3],
+            theta_dot: [ZERO; 3],
             ok: [false; W],
             full: LaneFull {
                 points: [[[ZERO; 2]; 4]; 3],
@@ -771,6 +774,7 @@ impl Evaluator<'_> {
         out.det_a = det;
         out.sin_bt = [ch[0].sin_bt, ch[1].sin_bt, ch[2].sin_bt];
         out.theta_ddot = [ch[0].rates[2], ch[1].rates[2], ch[2].rates[2]];
+        out.theta_dot = [ch[0].rates[0], ch[1].rates[0], ch[2].rates[0]];
         if FULL {
             // κ(J) = κ(D^−½·A) (metrics::cond_j, redundant: D = b_θ² + b_ζ²)
             let mut xd = a;

@@ -177,6 +177,8 @@ impl<'r> Evaluator<'r> {
         let n = task.len();
         let stride = stride.max(1);
         let mut acc = CostSums::new();
+        let factors = CurrentFactors::new(self.robot, settings);
+        let rates = RateFactors::new(self.robot);
         let mut tracker = SingularityTracker::new();
         let mut k = 0;
         let mut s = Sample::blank();
@@ -192,6 +194,8 @@ impl<'r> Evaluator<'r> {
                 &mut s,
                 &mut tracker,
                 &mut acc,
+                &factors,
+                &rates,
             ) {
                 return Score::singular(k, n);
             }
@@ -218,6 +222,8 @@ impl<'r> Evaluator<'r> {
         s: &mut Sample,
         tracker: &mut SingularityTracker,
         acc: &mut CostSums,
+        factors: &CurrentFactors,
+        rates: &Option<RateFactors>,
     ) -> bool {
         let (pose, pd, pdd) = (&task.pose[k], &task.pose_dot[k], &task.pose_ddot[k]);
         if self.fill(pose, pd, pdd, z, zd, zdd, false, s).is_err() {
@@ -232,14 +238,22 @@ impl<'r> Evaluator<'r> {
             [0.0; 3]
         };
         acc.add(&s.phi, &s.torque[..self.inputs()]);
-        acc.add_currents(
-            self.robot,
-            settings,
-            &s.torque,
-            &s.rates.theta_ddot,
-            &zdd,
-            self.inputs(),
-        );
+        acc.add_currents(factors, &s.torque, &s.rates.theta_ddot, &zdd, self.inputs());
+        if let Some(r) = rates {
+            let zd = if self.actuation.is_redundant() {
+                *zd
+            } else {
+                [0.0; 3]
+            };
+            acc.add_rates(
+                r,
+                &s.rates.theta_dot,
+                &s.rates.theta_ddot,
+                &zd,
+                &zdd,
+                self.inputs(),
+            );
+        }
         true
     }
 
@@ -258,6 +272,8 @@ impl<'r> Evaluator<'r> {
         let n = task.len();
         let stride = stride.max(1);
         let mut acc = CostSums::new();
+        let factors = CurrentFactors::new(self.robot, settings);
+        let rates = RateFactors::new(self.robot);
         let mut tracker = SingularityTracker::new();
         let mut s = Sample::blank();
         let mut input = LaneIn::zeros();
@@ -307,7 +323,11 @@ impl<'r> Evaluator<'r> {
                     let torque: [f64; 6] = std::array::from_fn(|j| out.torque[j].0[l]);
                     let tdd: [f64; 3] = std::array::from_fn(|i| out.theta_ddot[i].0[l]);
                     acc.add(&phi, &torque);
-                    acc.add_currents(self.robot, settings, &torque, &tdd, &zs[l].2, 6);
+                    acc.add_currents(&factors, &torque, &tdd, &zs[l].2, 6);
+                    if let Some(r) = &rates {
+                        let td: [f64; 3] = std::array::from_fn(|i| out.theta_dot[i].0[l]);
+                        acc.add_rates(r, &td, &tdd, &zs[l].1, &zs[l].2, 6);
+                    }
                 } else {
                     let (z, zd, zdd) = &zs[l];
                     if !self.cost_sample_scalar(
@@ -320,6 +340,8 @@ impl<'r> Evaluator<'r> {
                         &mut s,
                         &mut tracker,
                         &mut acc,
+                        &factors,
+                        &rates,
                     ) {
                         return Score::singular(idx[l], n);
                     }
@@ -397,14 +419,71 @@ impl Score {
     }
 }
 
+/// Per input, the factors that turn a sample's torque and acceleration into the current the
+/// plan checks (`dynamics::currents`, with its divisions done once per pass): I = τ·`mech` +
+/// q̈·`rotor`, `rotor` zero where `current_check` is `mechanism`.
+struct CurrentFactors {
+    mech: [f64; 6],
+    rotor: [f64; 6],
+}
+
+/// The drive limits of a sample's rates, per input: 1/velocity_max, 1/acceleration_max (0 where
+/// unlimited).
+struct RateFactors {
+    rate: [f64; 6],
+    accel: [f64; 6],
+}
+
+impl RateFactors {
+    fn new(robot: &Robot) -> Option<Self> {
+        let mut f = RateFactors {
+            rate: [0.0; 6],
+            accel: [0.0; 6],
+        };
+        for i in 0..3 {
+            let ch = &robot.chains[i];
+            for (slot, act) in [(i, &ch.revolute), (3 + i, &ch.prismatic)] {
+                f.rate[slot] = 1.0 / act.velocity_max;
+                f.accel[slot] = 1.0 / act.acceleration_max;
+            }
+        }
+        // no limit given: the pass skips the rates altogether
+        (f.rate.iter().chain(f.accel.iter()).any(|x| *x > 0.0)).then_some(f)
+    }
+}
+
+impl CurrentFactors {
+    fn new(robot: &Robot, settings: &Settings) -> Self {
+        let total = settings.current_check == crate::settings::CurrentCheck::Total;
+        let mut f = CurrentFactors {
+            mech: [0.0; 6],
+            rotor: [0.0; 6],
+        };
+        for i in 0..3 {
+            let ch = &robot.chains[i];
+            for (slot, act) in [(i, &ch.revolute), (3 + i, &ch.prismatic)] {
+                f.mech[slot] = 1.0 / (act.gear_ratio * act.efficiency * act.torque_constant);
+                if total {
+                    f.rotor[slot] =
+                        act.rotor_inertia * act.gear_ratio * act.to_rotor / act.torque_constant;
+                }
+            }
+        }
+        f
+    }
+}
+
 /// The running sums of the cost pass: Σ φ1..φ5, the count of samples, max ‖τ‖∞ and, per
-/// input, the largest |I| and Σ I² of the checked currents.
+/// input, the largest |I| and Σ I² of the checked currents and the largest |q̇|/q̇_max and
+/// |q̈|/q̈_max.
 struct CostSums {
     sums: [f64; 5],
     count: usize,
     max_tau: f64,
     peak: [f64; 6],
     sq: [f64; 6],
+    rate: [f64; 6],
+    accel: [f64; 6],
 }
 
 impl CostSums {
@@ -415,6 +494,8 @@ impl CostSums {
             max_tau: 0.0,
             peak: [0.0; 6],
             sq: [0.0; 6],
+            rate: [0.0; 6],
+            accel: [0.0; 6],
         }
     }
 
@@ -430,24 +511,53 @@ impl CostSums {
         self.max_tau = self.max_tau.max(t);
     }
 
-    /// The same sample's currents (A) as the plan checks them (`settings.current_check`), from
-    /// its torques τ (N·m or N), θ̈ and ζ̈ (ζ̈ zero for the 3RRR), for the first `ni` inputs.
+    /// The same sample's currents (A) as the plan checks them (`settings.current_check`, in
+    /// `f`), from its torques τ (N·m or N), θ̈ and ζ̈ (ζ̈ zero for the 3RRR), for the first
+    /// `ni` inputs.
     #[inline]
     fn add_currents(
         &mut self,
-        robot: &Robot,
-        settings: &Settings,
+        f: &CurrentFactors,
         torque: &[f64; 6],
         theta_ddot: &[f64; 3],
         zeta_ddot: &[f64; 3],
         ni: usize,
     ) {
-        let (mech, rotor) = crate::dynamics::currents(robot, torque, theta_ddot, zeta_ddot);
-        let total = settings.current_check == crate::settings::CurrentCheck::Total;
+        let qdd = [
+            theta_ddot[0],
+            theta_ddot[1],
+            theta_ddot[2],
+            zeta_ddot[0],
+            zeta_ddot[1],
+            zeta_ddot[2],
+        ];
         for j in 0..ni {
-            let i = if total { mech[j] + rotor[j] } else { mech[j] };
+            let i = torque[j] * f.mech[j] + qdd[j] * f.rotor[j];
             self.peak[j] = self.peak[j].max(i.abs());
             self.sq[j] += i * i;
+        }
+    }
+
+    /// The same sample's joint rates q̇ = [θ̇, ζ̇] and accelerations q̈ against the drives'
+    /// limits (`r`), for the first `ni` inputs.
+    #[inline]
+    fn add_rates(
+        &mut self,
+        r: &RateFactors,
+        theta_dot: &[f64; 3],
+        theta_ddot: &[f64; 3],
+        zeta_dot: &[f64; 3],
+        zeta_ddot: &[f64; 3],
+        ni: usize,
+    ) {
+        for j in 0..ni {
+            let (qd, qdd) = if j < 3 {
+                (theta_dot[j], theta_ddot[j])
+            } else {
+                (zeta_dot[j - 3], zeta_ddot[j - 3])
+            };
+            self.rate[j] = self.rate[j].max(qd.abs() * r.rate[j]);
+            self.accel[j] = self.accel[j].max(qdd.abs() * r.accel[j]);
         }
     }
 
@@ -478,6 +588,8 @@ impl CostSums {
             let rms = (self.sq[j] / self.count.max(1) as f64).sqrt();
             v += (self.peak[j] / act.current_peak - 1.0).max(0.0);
             v += (rms / act.current_continuous - 1.0).max(0.0);
+            v += (self.rate[j] - 1.0).max(0.0);
+            v += (self.accel[j] - 1.0).max(0.0);
         }
         if v.is_nan() {
             v = SINGULAR_VIOLATION;

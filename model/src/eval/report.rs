@@ -28,6 +28,8 @@ struct Totals {
     peak: Vec<(f64, usize)>,
     /// Per input: Σ I² (A²), `[n]`.
     sq: Vec<f64>,
+    /// Per input: largest |q̇| and |q̈| (rad/s, m/s; rad/s², m/s²) and their samples, `[n]`.
+    rate: Vec<[(f64, usize); 2]>,
     /// θ and β of the previous sample with quantities (rad), to unwrap against.
     last_angles: Option<([f64; 3], [f64; 3])>,
 }
@@ -40,6 +42,7 @@ impl Totals {
             max_cond_a: 0.0,
             peak: vec![(0.0, 0); inputs],
             sq: vec![0.0; inputs],
+            rate: vec![[(0.0, 0); 2]; inputs],
             last_angles: None,
         }
     }
@@ -86,6 +89,18 @@ impl Totals {
         p.torque[k].copy_from_slice(&s.torque[..ni]);
         p.current[k].copy_from_slice(&s.current[..ni]);
         p.current_rotor[k].copy_from_slice(&s.current_rotor[..ni]);
+        for (j, r) in self.rate.iter_mut().enumerate() {
+            let (qd, qdd) = if j < 3 {
+                (s.rates.theta_dot[j], s.rates.theta_ddot[j])
+            } else {
+                (p.zeta_dot[k][j - 3], p.zeta_ddot[k][j - 3])
+            };
+            for (slot, v) in r.iter_mut().zip([qd, qdd]) {
+                if v.abs() > slot.0 {
+                    *slot = (v.abs(), k);
+                }
+            }
+        }
         let total_too = settings.current_check == CurrentCheck::Total;
         for (j, (peak, sq)) in self.peak.iter_mut().zip(self.sq.iter_mut()).enumerate() {
             let total = if total_too {
@@ -190,6 +205,7 @@ impl Evaluator<'_> {
             max_current[j] = totals.peak[j].0;
             rms_current[j] = (totals.sq[j] / n as f64).sqrt();
             feasibility.check_current(self.robot, task, j, totals.peak[j], rms_current[j]);
+            feasibility.check_rates(self.robot, task, j, totals.rate[j]);
         }
         let (violations, singular) = feasibility.finish();
         let c = settings.weights.as_array();

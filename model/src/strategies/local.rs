@@ -473,7 +473,7 @@ pub fn local_reference(
     })
 }
 
-/// Σⱼ max(0, |Iⱼ|/I_peak,ⱼ − 1) at sample `k` of `task` with the carriages at `cur` and their
+/// Σⱼ max(0, |Iⱼ|/I_peak,ⱼ − 1) (+ the same for the rate and acceleration limits) at sample `k` of `task` with the carriages at `cur` and their
 /// rates by the central differences of [`Carriage::from_positions`] (`prev`, `next`: the
 /// neighbouring samples), the currents as `settings.current_check` checks them. 0 where the
 /// sample has no quantities: a singular position is no current excess, and the plan reports it.
@@ -515,6 +515,13 @@ fn peak_excess(
             s.current[j]
         };
         v += (i.abs() / act.current_peak - 1.0).max(0.0);
+        let (qd, qdd) = if j < 3 {
+            (s.rates.theta_dot[j], s.rates.theta_ddot[j])
+        } else {
+            (zd[j - 3], zdd[j - 3])
+        };
+        v += (qd.abs() / act.velocity_max - 1.0).max(0.0);
+        v += (qdd.abs() / act.acceleration_max - 1.0).max(0.0);
     }
     v
 }

@@ -246,3 +246,72 @@ fn auto_on_the_default_task_is_direct_global() {
         .unwrap()
         .starts_with("auto chose direct_global"));
 }
+
+/// Rate and acceleration limits (`velocity_max`, `acceleration_max` of each actuator) are
+/// constraints like the currents: halve the carriages' rate limit below what the default task's
+/// direct_global plan uses, and the plan moves them slower and stays feasible; an evaluation over
+/// the limit reports it with its margin. Absent limits change nothing.
+#[test]
+fn rate_and_acceleration_limits_are_constraints() {
+    let robot = Robot::default_prototype();
+    let task = Task::default_task();
+    let free = run(&robot, &task, Strategy::DirectGlobal);
+    let fastest = free
+        .zeta_dot
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        fastest > 0.01,
+        "the default plan moves its carriages ({fastest} m/s)"
+    );
+    let mut spec = robot.spec().clone();
+    for c in &mut spec.chains {
+        c.prismatic_actuator.velocity_max = Some(0.5 * fastest);
+        c.revolute_actuator.acceleration_max = Some(1e4);
+    }
+    let limited = Robot::from_spec(spec.clone()).unwrap();
+    // the free plan's carriages, evaluated on the limited machine: over the rate limit
+    let x = free.solver.x.clone().unwrap();
+    let c = Carriage::quintic(&task, [x[0], x[1], x[2]], [x[3], x[4], x[5]]);
+    let e = evaluate(&limited, &task, &c, &Settings::default()).unwrap();
+    assert!(!e.feasible);
+    let v = e
+        .violations
+        .iter()
+        .find(|v| v.kind == ViolationKind::RateLimit)
+        .expect("a rate violation");
+    assert!((v.limit - 0.5 * fastest).abs() < 1e-15 && v.input.unwrap() >= 4);
+    assert!((v.excess.unwrap() - (v.value - v.limit)).abs() < 1e-15);
+    let p = run(&limited, &task, Strategy::DirectGlobal);
+    assert!(p.feasible, "{}", describe(&p));
+    let top = p
+        .zeta_dot
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(top <= 0.5 * fastest, "{top} m/s over {}", 0.5 * fastest);
+    assert!(p.cost <= free.cost);
+    // local, a scheme without look-ahead, cannot brake for the end of the task at this rate
+    // limit, and the held carriages cross a singularity here: it is only never worse than them
+    let q = run(&limited, &task, Strategy::Local);
+    assert!(q.score().at_least(&held(&limited, &task).score()));
+    // the global ones honour it
+    for s in [Strategy::TwoStage, Strategy::Auto] {
+        let q = run(&limited, &task, s);
+        assert!(q.feasible, "{s:?}: {}", describe(&q));
+        let top = q
+            .zeta_dot
+            .iter()
+            .flatten()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(top <= 0.5 * fastest, "{s:?}: {top} m/s");
+    }
+    // a limit must be a positive number, named by its field
+    spec.chains[1].prismatic_actuator.velocity_max = Some(0.0);
+    let err = Robot::from_spec(spec).unwrap_err().to_string();
+    assert!(
+        err.contains("chains[1].prismatic_actuator.velocity_max"),
+        "{err}"
+    );
+}

@@ -22,7 +22,8 @@ export function violationsTable(plan, { compact = false } = {}) {
   if (!v.length) return h('p', { class: 'muted', id: 'violations-none' }, 'No violations: every sample reachable and non-singular, every limit respected.');
   const byKind = {};
   for (const x of v) byKind[x.kind] = (byKind[x.kind] || 0) + 1;
-  const unit = (x) => ({ unreachable: 'm', zeta_limit: 'm', current_peak: 'A', current_continuous: 'A' }[x.kind] || '');
+  const joint = (x) => (x.input != null && x.input <= 3 ? 'rad' : 'm');
+  const unit = (x) => ({ unreachable: 'm', zeta_limit: 'm', current_peak: 'A', current_continuous: 'A', rate_limit: `${joint(x)}/s`, acceleration_limit: `${joint(x)}/s²` }[x.kind] || '');
   const rows = v.slice(0, 60).map((x) => h('tr', { 'data-kind': x.kind, title: x.message || '' },
     h('td', {}, h('span', { class: 'kind' }, x.kind)),
     compact ? null : h('td', { class: 'num' }, x.sample ?? '—'),
