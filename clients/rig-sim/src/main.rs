@@ -34,6 +34,10 @@ struct Args {
     /// Write every SDO access the drives answer to FILE, one JSON object per line.
     #[arg(long, value_name = "FILE")]
     sdo_log: Option<std::path::PathBuf>,
+    /// Write the rig's own events (IPM start, profile move, EMCY, state changes, moving and
+    /// still, clients connecting and gone) to FILE, one JSON object per line.
+    #[arg(long, value_name = "FILE")]
+    event_log: Option<std::path::PathBuf>,
 }
 
 /// Parses `NODE:PULSES[:TYPE]`, checking the ranges the drive would (EDS \[2210\]).
@@ -95,6 +99,10 @@ async fn main() -> Result<(), Error> {
     if let Some(path) = &args.sdo_log {
         let f = std::fs::File::create(path)?;
         rig.set_sdo_log(Box::new(std::io::BufWriter::new(f)));
+    }
+    if let Some(path) = &args.event_log {
+        let f = std::fs::File::create(path)?;
+        rig.set_event_log(Box::new(std::io::BufWriter::new(f)));
     }
     for f in &args.fault {
         rig.schedule(

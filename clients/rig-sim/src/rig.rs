@@ -93,7 +93,25 @@ pub struct Rig {
     pub injected: Vec<(Instant, RigFault)>,
     sdo_log: Vec<SdoLogEntry>,
     sdo_sink: Option<SdoSink>,
+    event_sink: Option<SdoSink>,
+    watch: Vec<Watch>,
 }
+
+/// What the event log compares from one drive cycle to the next, per node.
+#[derive(Debug, Default, Clone)]
+struct Watch {
+    state: Option<redres_canopen::cia402::State>,
+    ip_active: bool,
+    setpoint: bool,
+    errors: usize,
+    moving: bool,
+}
+
+/// Above this |velocity| (qc/ms) a drive counts as moving, below [`STILL_QC_PER_MS`] as still
+/// again (0.2 qc/ms = 2.9 rpm, 0.02 qc/ms = 0.3 rpm at 4096 qc/rev).
+const MOVING_QC_PER_MS: f64 = 0.2;
+/// See [`MOVING_QC_PER_MS`].
+const STILL_QC_PER_MS: f64 = 0.02;
 
 /// Where the SDO log's JSON lines go.
 struct SdoSink(Box<dyn Write + Send>);
@@ -170,6 +188,83 @@ impl Rig {
             injected: Vec::new(),
             sdo_log: Vec::new(),
             sdo_sink: None,
+            event_sink: None,
+            watch: Vec::new(),
+        }
+    }
+
+    /// Writes the rig's own events to `sink`, one JSON object per line with `t_ms` (bus time
+    /// since the rig was created) and `kind`: `ipm_start` (a drive entered interpolation),
+    /// `profile_move` (a profile-position set-point was taken), `emcy` (with `code`),
+    /// `state` (CiA 402 state change, `from`/`to`), `moving`/`still` (|velocity| above 0.2 or
+    /// below 0.02 qc/ms, with `position`), `client_connected`/`client_gone` (cannelloni).
+    /// The independent record of what the drives did, for tests and for people.
+    pub fn set_event_log(&mut self, sink: Box<dyn Write + Send>) {
+        self.event_sink = Some(SdoSink(sink));
+    }
+
+    /// Logs one rig event (see [`Rig::set_event_log`]).
+    pub fn note(&mut self, now: Instant, mut ev: serde_json::Value) {
+        let t_ms = now.saturating_duration_since(self.start).as_secs_f64() * 1000.0;
+        if let Some(o) = ev.as_object_mut() {
+            o.insert("t_ms".into(), serde_json::json!(t_ms));
+        }
+        if let Some(SdoSink(w)) = self.event_sink.as_mut() {
+            if writeln!(w, "{ev}").and_then(|_| w.flush()).is_err() {
+                tracing::warn!("event log write failed; not logging events");
+                self.event_sink = None;
+            }
+        }
+    }
+
+    fn watch_events(&mut self, now: Instant) {
+        if self.event_sink.is_none() {
+            return;
+        }
+        if self.watch.len() != self.nodes.len() {
+            self.watch = vec![Watch::default(); self.nodes.len()];
+        }
+        let mut evs = Vec::new();
+        for (n, w) in self.nodes.iter().zip(self.watch.iter_mut()) {
+            let node = n.id();
+            let d = &n.drive;
+            let st = d.cia.state();
+            if w.state != Some(st) {
+                if let Some(from) = w.state {
+                    evs.push(serde_json::json!({"node": node, "kind": "state",
+                        "from": format!("{from:?}"), "to": format!("{st:?}")}));
+                }
+                w.state = Some(st);
+            }
+            if d.ip_active() && !w.ip_active {
+                evs.push(serde_json::json!({"node": node, "kind": "ipm_start"}));
+            }
+            w.ip_active = d.ip_active();
+            let sp = d.setpoint_acknowledged();
+            if sp && !w.setpoint {
+                evs.push(serde_json::json!({"node": node, "kind": "profile_move",
+                    "target": d.demand_position()}));
+            }
+            w.setpoint = sp;
+            if d.errors.len() > w.errors {
+                for &c in &d.errors[w.errors..] {
+                    evs.push(serde_json::json!({"node": node, "kind": "emcy",
+                        "code": format!("0x{c:04X}")}));
+                }
+            }
+            w.errors = d.errors.len();
+            let v = d.motor.velocity().abs();
+            let pos = d.motor.position();
+            if !w.moving && v > MOVING_QC_PER_MS {
+                w.moving = true;
+                evs.push(serde_json::json!({"node": node, "kind": "moving", "position": pos}));
+            } else if w.moving && v < STILL_QC_PER_MS {
+                w.moving = false;
+                evs.push(serde_json::json!({"node": node, "kind": "still", "position": pos}));
+            }
+        }
+        for e in evs {
+            self.note(now, e);
         }
     }
 
@@ -276,6 +371,7 @@ impl Rig {
             n.tick(now, &mut out);
         }
         self.drain_sdo_logs();
+        self.watch_events(now);
         out
     }
 }
@@ -358,7 +454,7 @@ pub async fn serve_tcp(listener: tokio::net::TcpListener, rig: RigHandle) -> Res
     let bus = Bus::new();
     bus.set_logging(false);
     let port: Arc<dyn Transport> = Arc::new(bus.attach("rig"));
-    let sim = tokio::spawn(run(rig, port));
+    let sim = tokio::spawn(run(rig.clone(), port));
     loop {
         if sim.is_finished() {
             return Ok(());
@@ -371,7 +467,13 @@ pub async fn serve_tcp(listener: tokio::net::TcpListener, rig: RigHandle) -> Res
             }
         };
         tracing::info!("cannelloni client {} connected", t.peer());
+        let peer = t.peer().to_string();
+        lock(&rig).note(
+            Instant::now(),
+            serde_json::json!({"kind": "client_connected", "peer": peer}),
+        );
         let p = bus.attach("tcp client");
+        let rig2 = rig.clone();
         tokio::spawn(async move {
             loop {
                 let r = tokio::select! {
@@ -379,7 +481,25 @@ pub async fn serve_tcp(listener: tokio::net::TcpListener, rig: RigHandle) -> Res
                     r = p.recv() => match r { Ok(f) => t.send(f).await, Err(e) => Err(e) },
                 };
                 if let Err(e) = r {
+                    // The drives keep running: only their own supervision (IPM buffer,
+                    // consumer heartbeat 0x1016) stops them, as on a bus whose master died.
                     tracing::info!("cannelloni client {} gone: {e}", t.peer());
+                    let mut r = lock(&rig2);
+                    let positions: serde_json::Map<String, serde_json::Value> = r
+                        .nodes()
+                        .iter()
+                        .map(|n| {
+                            (
+                                n.id().to_string(),
+                                serde_json::json!(n.drive.motor.position()),
+                            )
+                        })
+                        .collect();
+                    r.note(
+                        Instant::now(),
+                        serde_json::json!({"kind": "client_gone", "peer": peer,
+                            "positions": positions}),
+                    );
                     return;
                 }
             }

@@ -183,6 +183,12 @@ impl DriveState {
         self.ipm.active
     }
 
+    /// True in profile position mode with the set-point acknowledged (statusword bit 12 in
+    /// PPM): a profile move was taken.
+    pub fn setpoint_acknowledged(&self) -> bool {
+        self.mode() == 1 && self.ppm.ack
+    }
+
     /// The position demand value, qc.
     pub fn demand_position(&self) -> f64 {
         self.demand.0

@@ -212,6 +212,19 @@ pub fn attr(index: u16, sub: u8) -> Result<Attr, AbortCode> {
         0x1000 => sub0(d(a(U32, Ro, false), 0x0002_0192)),
         // EDS [1001] ro u8, PDOMapping=0: the error register is NOT mappable on the EPOS2.
         0x1001 => sub0(a(U8, Ro, false)),
+        // Pre-defined error field (CiA 301 §7.5.2.3, "error history" in maxon's documents):
+        // sub 0 the number of errors recorded, rw u8, only 0 may be written (deletes the
+        // history; another value aborts 0x06090030); sub 1 the newest error, older ones
+        // shifted up, ro u32 (error code in the low 16 bits). Not PDO-mappable. The sim keeps
+        // five entries; that number is not verified against the EPOS2 EDS.
+        0x1003 => pick(&[
+            d(a(U8, Rw, false), 0),
+            a(U32, Ro, false),
+            a(U32, Ro, false),
+            a(U32, Ro, false),
+            a(U32, Ro, false),
+            a(U32, Ro, false),
+        ]),
         // EDS [1008] Const visible string.
         0x1008 => sub0(a(Str, Const, false)),
         // EDS [1016] sub0 ro = 2; sub1/sub2 rw u32 default 0 (two consumer entries).
@@ -290,6 +303,9 @@ pub fn attr(index: u16, sub: u8) -> Result<Attr, AbortCode> {
         // EDS [6040] Controlword u16 rww PDO 1; [6041] Statusword u16 ro PDO 1.
         0x6040 => sub0(a(U16, Rww, true)),
         0x6041 => sub0(a(U16, Ro, true)),
+        // CiA 402 error code 0x603F, ro u16: the code of the last error that caused a fault
+        // (0 when none). Its PDO attribute is not verified; the agent reads it by SDO.
+        0x603F => sub0(a(U16, Ro, false)),
         // EDS [6060] Modes of Operation i8 rww default 1 PDO 1; [6061] display i8 ro PDO 1.
         0x6060 => sub0(d(a(I8, Rww, true), 1)),
         0x6061 => sub0(a(I8, Ro, true)),

@@ -68,6 +68,9 @@ pub struct SdoLogEntry {
     pub abort: Option<u32>,
 }
 
+/// Entries of the error history 0x1003 the sim keeps (newest first).
+const HISTORY_LEN: usize = 5;
+
 impl DriveState {
     /// The value the drive holds for a readable `index:sub`, encoded (no logging, no checks
     /// beyond existence). Used by SDO uploads and TPDOs.
@@ -87,6 +90,20 @@ impl DriveState {
         let m = &self.motor;
         Some(match (index, sub) {
             (0x1001, 0) => self.error_register as i64,
+            (0x1003, 0) => self.errors.len().min(HISTORY_LEN) as i64,
+            (0x1003, k) => self
+                .errors
+                .iter()
+                .rev()
+                .nth(k as usize - 1)
+                .map_or(0, |&c| c as i64),
+            (0x603F, 0) => match self.cia.state() {
+                redres_canopen::cia402::State::Fault
+                | redres_canopen::cia402::State::FaultReactionActive => {
+                    self.errors.last().copied().unwrap_or(0) as i64
+                }
+                _ => 0,
+            },
             (0x1400..=0x1403 | 0x1600..=0x1603 | 0x1800..=0x1803 | 0x1A00..=0x1A03, _) => {
                 self.pdo.read(index, sub)?
             }
@@ -153,6 +170,10 @@ impl DriveState {
     /// Object-specific behaviour of a write that passed the generic checks.
     fn apply_write(&mut self, index: u16, sub: u8, v: i64, d: &[u8]) -> Result<(), AbortCode> {
         match (index, sub) {
+            // CiA 301 §7.5.2.3: writing 0 to sub 0 deletes the error history; any other
+            // value is refused.
+            (0x1003, 0) if v != 0 => return Err(AbortCode::INVALID_VALUE),
+            (0x1003, 0) => self.errors.clear(),
             (0x1016, _) | (0x1017, 0) => {
                 self.values.insert((index, sub), v);
                 self.hb_changed = true;
