@@ -120,14 +120,17 @@ impl AppState {
         }
         let config = Arc::new(config);
         let eval_slots = Arc::new(Semaphore::new(config.evaluate_slots()));
+        let jobs = Jobs::new(
+            store.clone(),
+            pool.clone(),
+            metrics.clone(),
+            config.clone(),
+            eval_slots.clone(),
+        );
+        // Started executions whose agent went quiet past its lease become `failed` records.
+        jobs.supervise_started();
         Ok(AppState {
-            jobs: Jobs::new(
-                store.clone(),
-                pool.clone(),
-                metrics.clone(),
-                config.clone(),
-                eval_slots.clone(),
-            ),
+            jobs,
             studies: Studies::new(store.clone(), pool.clone(), metrics.clone(), config.clone()),
             store,
             pool,

@@ -3,6 +3,13 @@
 //! execute it, and upload the record — keeping records in an outbox (memory, and a spool
 //! directory if configured) until the service accepts them, so a service outage never stops
 //! or loses an execution.
+//!
+//! At most one motion per approval, at least one record per motion: before the first frame
+//! that can move a drive the agent writes a durable started mark ([`crate::spool`]) and the
+//! service acknowledges the start (`POST /v1/jobs/{id}/start`, after which the job is never
+//! leased again); without both nothing moves. A mark found at start-up is an execution that
+//! never finished: it becomes a `failed` record with the same execution id (the service
+//! keeps one record per id, so this and its own "agent lost" record cannot both stand).
 
 use crate::config::AgentConfig;
 use crate::engine;
@@ -12,6 +19,8 @@ use crate::motion;
 use crate::plan::Plan;
 use crate::record::ExecutionRecord;
 use crate::service::ServiceClient;
+use crate::spool::{Known, Spool};
+use redres_api::StartRequest;
 use redres_canopen::Transport;
 use std::future::Future;
 use std::path::PathBuf;
@@ -32,6 +41,7 @@ pub struct Agent<S: ServiceClient> {
     transport: TransportFactory,
     outbox: Vec<(Uuid, ExecutionRecord)>,
     spool: Option<PathBuf>,
+    state: Option<Spool>,
     rejected: Vec<(Uuid, String)>,
 }
 
@@ -61,16 +71,68 @@ impl<S: ServiceClient> Agent<S> {
     /// An agent using `transport` to reach the drives.
     pub fn new(cfg: AgentConfig, service: S, transport: TransportFactory) -> Result<Self> {
         let spool = cfg.spool_dir.as_ref().map(PathBuf::from);
+        let state = spool.as_ref().map(Spool::open).transpose()?;
+        if state.is_none() {
+            tracing::warn!(
+                "no spool_dir: the started mark is not durable and records live in memory only; \
+                 if this agent dies mid-motion the record comes from the service's lease expiry, \
+                 without the measured samples, and the drives' state is not checked against where \
+                 the agent left them"
+            );
+        }
         let mut a = Self {
             cfg,
             service,
             transport,
             outbox: Vec::new(),
             spool,
+            state,
             rejected: Vec::new(),
         };
         a.load_spool()?;
+        a.recover_interrupted()?;
         Ok(a)
+    }
+
+    /// Executions whose started mark survived the agent: each becomes a `failed` record
+    /// ("agent stopped during execution", with the samples spooled), unless its record is
+    /// already queued; every drive's position becomes unknown until an operator looks.
+    fn recover_interrupted(&mut self) -> Result<()> {
+        let Some(sp) = self.state.clone() else {
+            return Ok(());
+        };
+        for m in sp.interrupted()? {
+            let queued = self
+                .outbox
+                .iter()
+                .any(|(j, r)| *j == m.job && r.execution_id == Some(m.execution_id));
+            if !queued {
+                let rec = sp.interrupted_record(&m);
+                tracing::error!(
+                    job = %m.job,
+                    execution = %m.execution_id,
+                    "{}",
+                    rec.cause.as_deref().unwrap_or("agent stopped during execution")
+                );
+                self.enqueue(m.job, rec)?;
+                let mut st = sp.rig_state();
+                for a in &self.cfg.axes {
+                    st.insert(
+                        a.node,
+                        Known::Unknown {
+                            why: format!(
+                                "execution {} of job {} was interrupted: the agent stopped \
+                                 during execution",
+                                m.execution_id, m.job
+                            ),
+                        },
+                    );
+                }
+                sp.set_rig_state(&st)?;
+            }
+            sp.clear_started(m.job);
+        }
+        Ok(())
     }
 
     fn load_spool(&mut self) -> Result<()> {
@@ -106,7 +168,7 @@ impl<S: ServiceClient> Agent<S> {
     fn enqueue(&mut self, job: Uuid, rec: ExecutionRecord) -> Result<()> {
         if let Some(p) = self.spool_path(job) {
             let v = serde_json::json!({"job": job, "record": rec});
-            std::fs::write(p, serde_json::to_vec(&v)?)?;
+            crate::spool::write_durable(&p, &serde_json::to_vec(&v)?)?;
         }
         self.outbox.push((job, rec));
         Ok(())
@@ -186,6 +248,66 @@ impl<S: ServiceClient> Agent<S> {
         motion::prepare(&self.cfg, &plan).map_err(|r| refuse(r.to_string()))
     }
 
+    /// Runs a checked plan: the drives are checked against where the agent left them, then,
+    /// before the first frame that can move one, the durable started mark and the service's
+    /// start; the record names the execution id when that mark was written.
+    async fn execute_leased(
+        &self,
+        job: Uuid,
+        sha: &str,
+        t: Arc<dyn Transport>,
+        m: &motion::MotionPlan,
+    ) -> ExecutionRecord {
+        let execution_id = Uuid::now_v7();
+        let marked = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let (spool, service, rig) = (self.state.clone(), &self.service, self.cfg.rig.clone());
+        let (sha_owned, flag) = (sha.to_string(), marked.clone());
+        let hook: engine::BeforeMotion<'_> = Box::new(move || {
+            Box::pin(async move {
+                if let Some(sp) = &spool {
+                    sp.mark_started(job, execution_id, &rig, &sha_owned)
+                        .map_err(|e| {
+                            format!(
+                                "could not write the durable started mark in {}: {e}; nothing \
+                                 moved",
+                                sp.dir().display()
+                            )
+                        })?;
+                }
+                flag.store(true, std::sync::atomic::Ordering::SeqCst);
+                let req = StartRequest {
+                    rig,
+                    plan_sha256: sha_owned,
+                    execution_id,
+                };
+                service
+                    .start_execution(job, &req)
+                    .await
+                    .map(|_| ())
+                    .map_err(|e| {
+                        format!(
+                        "the service did not acknowledge the start of execution {execution_id}: \
+                         {e}; nothing moved"
+                    )
+                    })
+            })
+        });
+        let opts = engine::Options {
+            before_motion: Some(hook),
+            last_known: self
+                .state
+                .as_ref()
+                .map(|s| s.rig_state())
+                .unwrap_or_default(),
+            journal: self.state.as_ref().map(|s| s.samples_path(job)),
+        };
+        let mut rec = engine::execute_with(t, &self.cfg, m, Some(sha.to_string()), opts).await;
+        if marked.load(std::sync::atomic::Ordering::SeqCst) {
+            rec.execution_id = Some(execution_id);
+        }
+        rec
+    }
+
     /// One pass: flush the outbox, lease, check, execute, queue + flush the record.
     pub async fn run_once(&mut self) -> Result<Pass> {
         self.flush().await;
@@ -227,15 +349,34 @@ impl<S: ServiceClient> Agent<S> {
                     Err(refusal) => *refusal,
                     Ok(m) => match (self.transport)().await {
                         Err(e) => refuse(format!("CAN transport unavailable: {e}")),
-                        Ok(t) => {
-                            engine::execute(t, &self.cfg, &m, Some(lease.plan_sha256.clone())).await
-                        }
+                        Ok(t) => self.execute_leased(job, &lease.plan_sha256, t, &m).await,
                     },
                 },
             }
         };
+        let mut record = record;
+        if let Some(sp) = &self.state {
+            for e in sp.take_operator_log() {
+                record.events.insert(
+                    0,
+                    crate::record::Event {
+                        t: 0.0,
+                        kind: "operator".into(),
+                        node: e.get("node").and_then(|n| n.as_u64()).map(|n| n as u8),
+                        detail: e.to_string(),
+                    },
+                );
+            }
+        }
         tracing::info!(%job, status = ?record.status, cause = ?record.cause, "job handled");
         self.enqueue(job, record.clone())?;
+        if let Some(sp) = &self.state {
+            // The record is durably queued: the mark has served.
+            sp.clear_started(job);
+            if record.drives.iter().any(|d| !d.position_counts.is_empty()) {
+                sp.record_positions(&record, job)?;
+            }
+        }
         self.flush().await;
         Ok(Pass::Handled {
             job,

@@ -219,6 +219,16 @@ pub struct Timing {
     /// samples latched at least two drive cycles apart whose positions agree with it. 20 rpm:
     /// above the velocity quantum of a 4096 qc/rev encoder read over 1 ms (14.6 rpm).
     pub stop_velocity_rpm: f64,
+    /// At configure, a drive farther than this from where the agent last left it (its last
+    /// measured position, in the spool's rig state) is refused until an operator runs
+    /// `redres-agent reset-faults --node N`, qc. 50 qc by default: 4.4° of motor shaft
+    /// (4096 qc/rev), far above a drive holding still (±1 qc) and far below a hand-moved axis.
+    #[serde(default = "default_restart_tolerance")]
+    pub restart_position_tolerance: f64,
+}
+
+fn default_restart_tolerance() -> f64 {
+    50.0
 }
 
 impl Default for Timing {
@@ -241,6 +251,7 @@ impl Default for Timing {
             preposition_tolerance: 20.0,
             pvt_submode: redres_canopen::epos2::mode::SUBMODE_PVT,
             stop_velocity_rpm: 20.0,
+            restart_position_tolerance: default_restart_tolerance(),
         }
     }
 }
@@ -282,6 +293,71 @@ pub struct AgentConfig {
     pub timing: Timing,
     /// The six drives.
     pub axes: Vec<AxisConfig>,
+}
+
+/// The worst case after the agent dies mid-motion ([`AgentConfig::crash_bound`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CrashBound {
+    /// The queued PVT records' duration, `(prefill + 1) × sync_period_ms`, s.
+    pub buffer_s: f64,
+    /// The drives' consumer heartbeat time 0x1016:01, s.
+    pub consumer_s: f64,
+    /// Detection: min(buffer, consumer) + one drive cycle, s.
+    pub detect_s: f64,
+    /// Per axis.
+    pub axes: Vec<AxisBound>,
+}
+
+/// One axis of a [`CrashBound`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisBound {
+    /// The axis.
+    pub input: Input,
+    /// Its largest allowed speed, rad/s or m/s.
+    pub velocity: f64,
+    /// The quick-stop ramp from that speed, s.
+    pub ramp_s: f64,
+    /// Travel bound, rad or m.
+    pub travel: f64,
+    /// The same in motor qc.
+    pub travel_counts: f64,
+}
+
+impl CrashBound {
+    /// The stop time bound: detection plus the longest ramp, s.
+    pub fn stop_s(&self) -> f64 {
+        self.detect_s + self.axes.iter().map(|a| a.ramp_s).fold(0.0, f64::max)
+    }
+}
+
+impl std::fmt::Display for CrashBound {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "if this agent dies mid-motion the drives stop on their own within {:.0} ms: IPM \
+             buffer of {:.0} ms (prefill) or consumer heartbeat of {:.0} ms (0x1016), whichever is \
+             first, + 1 ms + the quick-stop ramp (≤ {:.0} ms); travel after the crash ≤",
+            self.stop_s() * 1e3,
+            self.buffer_s * 1e3,
+            self.consumer_s * 1e3,
+            self.axes.iter().map(|a| a.ramp_s).fold(0.0, f64::max) * 1e3,
+        )?;
+        for (i, a) in self.axes.iter().enumerate() {
+            let (v, unit) = if a.input.is_prismatic() {
+                (a.travel * 1e3, "mm")
+            } else {
+                (a.travel.to_degrees(), "°")
+            };
+            write!(
+                f,
+                "{} {} {v:.1} {unit} ({:.0} qc)",
+                if i == 0 { "" } else { "," },
+                a.input.name(),
+                a.travel_counts
+            )?;
+        }
+        Ok(())
+    }
 }
 
 /// Whether `host` (as in a URL) names this machine: `localhost`, 127.0.0.0/8 or ::1.
@@ -432,6 +508,26 @@ impl AgentConfig {
                 t.stop_velocity_rpm
             ));
         }
+        if t.master_heartbeat_ms == 0
+            || t.master_heartbeat_timeout_ms == 0
+            || (t.master_heartbeat_timeout_ms as u64) < 2 * t.master_heartbeat_ms
+        {
+            return bad(format!(
+                "timing.master_heartbeat_timeout_ms: the drives' consumer time 0x1016:01 must be \
+                 > 0 (0 disables it: a dead agent would not stop them) and at least twice \
+                 master_heartbeat_ms = {}; got {}",
+                t.master_heartbeat_ms, t.master_heartbeat_timeout_ms
+            ));
+        }
+        if t.quick_stop_deceleration == 0 {
+            return bad("timing.quick_stop_deceleration: must be > 0 rpm/s, got 0".into());
+        }
+        if !(t.restart_position_tolerance.is_finite() && t.restart_position_tolerance >= 0.0) {
+            return bad(format!(
+                "timing.restart_position_tolerance: must be finite and >= 0 qc, got {}",
+                t.restart_position_tolerance
+            ));
+        }
         if t.pvt_submode >= 0 {
             return bad(format!(
                 "timing.pvt_submode: must be a negative (manufacturer-specific) 0x60C0 value for \
@@ -440,6 +536,48 @@ impl AgentConfig {
             ));
         }
         Ok(())
+    }
+
+    /// How far the rig can move after the agent dies mid-motion, by design (README, "When
+    /// the lab PC dies"). Each drive keeps following the PVT records it has queued, about
+    /// `prefill` records, until its own supervision stops it: the IPM buffer runs dry after
+    /// at most `(prefill + 1) × sync_period_ms` (EMCY 0xFF0C and fault reaction), or the consumer
+    /// heartbeat 0x1016:01 times out after `master_heartbeat_timeout_ms` (EMCY 0x8130),
+    /// whichever is first; one drive cycle (1 ms) to react; then the fault reaction ramps it
+    /// down with the quick-stop deceleration 0x6085. At an axis's largest allowed speed v
+    /// (the smaller of `velocity_max` and `motor_rpm_max`; a plan above either is refused):
+    /// travel ≤ v·t_detect + v²/(2·a_qs).
+    pub fn crash_bound(&self) -> CrashBound {
+        let t = &self.timing;
+        // The agent keeps at most `prefill + 1` records queued (the pre-fill plus the one of
+        // the segment starting).
+        let buffer_s = (t.prefill + 1) as f64 * t.sync_period_ms as f64 / 1000.0;
+        let consumer_s = t.master_heartbeat_timeout_ms as f64 / 1000.0;
+        let detect_s = buffer_s.min(consumer_s) + 0.001;
+        let axes = self
+            .axes
+            .iter()
+            .map(|a| {
+                let tpu = crate::motion::turns_per_unit(a);
+                let v = a.velocity_max.min(a.motor_rpm_max / 60.0 / tpu);
+                let dec = t.quick_stop_deceleration as f64 / 60.0 / tpu;
+                let ramp_s = v / dec;
+                let travel = v * detect_s + v * v / (2.0 * dec);
+                AxisBound {
+                    input: a.input,
+                    velocity: v,
+                    ramp_s,
+                    travel,
+                    travel_counts: travel * tpu * a.counts_per_rev,
+                }
+            })
+            .collect();
+        CrashBound {
+            buffer_s,
+            consumer_s,
+            detect_s,
+            axes,
+        }
     }
 
     /// The axis of `input`.

@@ -14,6 +14,7 @@ pub mod plan;
 pub mod record;
 pub mod service;
 pub mod sim;
+pub mod spool;
 
 pub use agent::{Agent, Pass, TransportFactory};
 pub use config::AgentConfig;

@@ -3,6 +3,9 @@
 //! - `run --config agent.toml [--dry-run] [--once]`: the agent loop against the service.
 //! - `execute --plan plan.json [--config agent.toml] [--dry-run] [--out record.json]`: run a
 //!   local plan file (no service), print the record.
+//! - `reset-faults --config agent.toml --node N [--node M ...]`: the operator's explicit
+//!   fault reset of drives the agent refuses (found in FAULT, moved, or left by an interrupted
+//!   execution): logged, recorded in the spool and in the next execution record.
 //! - `example-plan [--out plan.json]`, `example-config`: generate inputs for trials.
 
 use clap::{Parser, Subcommand};
@@ -54,6 +57,17 @@ enum Cmd {
     },
     /// Print an example configuration (the prototype rig, simulated transport).
     ExampleConfig,
+    /// Clear the fault of drives the agent refuses, after someone has looked at the rig: reads
+    /// each drive's statusword, error register, error history and error code, sends the fault
+    /// reset to a drive in FAULT, and takes its current position as where the agent left it.
+    /// Nothing is enabled and nothing moves.
+    ResetFaults {
+        #[arg(long)]
+        config: PathBuf,
+        /// Node id (repeatable).
+        #[arg(long, required = true)]
+        node: Vec<u8>,
+    },
 }
 
 fn load(config: Option<&PathBuf>, dry_run: bool) -> Result<AgentConfig> {
@@ -99,6 +113,10 @@ async fn real_main(cli: Cli) -> Result<()> {
             }
             eprintln!("plan_sha256 {}", redres_agent::plan_sha256(&v));
         }
+        Cmd::ResetFaults { config, node } => {
+            let cfg = load(Some(&config), false)?;
+            reset_faults(&cfg, &node).await?;
+        }
         Cmd::Execute {
             plan,
             config,
@@ -106,6 +124,7 @@ async fn real_main(cli: Cli) -> Result<()> {
             out,
         } => {
             let cfg = load(config.as_ref(), dry_run)?;
+            eprintln!("redres-agent: {}", cfg.crash_bound());
             let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&plan)?)?;
             let sha = redres_agent::plan_sha256(&v);
             let p = redres_agent::plan::Plan::from_json(&v)?;
@@ -132,6 +151,8 @@ async fn real_main(cli: Cli) -> Result<()> {
             once,
         } => {
             let cfg = load(Some(&config), dry_run)?;
+            // The documented worst case if this process dies mid-motion (README).
+            eprintln!("redres-agent: {}", cfg.crash_bound());
             let service = HttpService::from_config(&cfg)?;
             let tcfg = cfg.transport.clone();
             let factory: redres_agent::TransportFactory = Box::new(move || {
@@ -158,6 +179,67 @@ async fn real_main(cli: Cli) -> Result<()> {
                     tokio::time::sleep(poll).await;
                 }
             }
+        }
+    }
+    Ok(())
+}
+
+/// `reset-faults`: the operator's explicit action, logged to stderr and to the spool's
+/// `operator.jsonl` (reported in the next execution record), and the rig state of each node
+/// set to the position read after the reset.
+async fn reset_faults(cfg: &AgentConfig, nodes: &[u8]) -> Result<()> {
+    for &n in nodes {
+        if !cfg.axes.iter().any(|a| a.node == n) {
+            return Err(Error::Config(format!(
+                "--node {n}: not a drive of this configuration (nodes {:?})",
+                cfg.axes.iter().map(|a| a.node).collect::<Vec<_>>()
+            )));
+        }
+    }
+    let (t, _guard) = redres_agent::open_transport(&cfg.transport).await?;
+    let reports = redres_agent::engine::reset_faults(t, nodes)
+        .await
+        .map_err(Error::Plan)?;
+    let spool = cfg
+        .spool_dir
+        .as_ref()
+        .map(redres_agent::spool::Spool::open)
+        .transpose()?;
+    let at = time::OffsetDateTime::now_utc()
+        .format(&time::format_description::well_known::Rfc3339)
+        .unwrap_or_default();
+    let user = std::env::var("USER").unwrap_or_else(|_| "unknown".into());
+    for r in &reports {
+        let line = format!(
+            "reset-faults node {}: before: {}; {}; after: {}",
+            r.node,
+            r.before.describe(),
+            if r.reset_sent {
+                "fault reset sent (controlword 0x0080)"
+            } else {
+                "not in FAULT, no reset sent"
+            },
+            r.after.describe()
+        );
+        tracing::warn!(node = r.node, by = %user, "{line}");
+        eprintln!("redres-agent: {line}");
+        if let Some(sp) = &spool {
+            sp.log_operator(&serde_json::json!({
+                "action": "reset-faults", "at": at, "by": user, "node": r.node,
+                "reset_sent": r.reset_sent,
+                "before": {"statusword": r.before.statusword, "error_code": r.before.error_code,
+                           "error_register": r.before.error_register, "history": r.before.history},
+                "position": r.after.position,
+            }))?;
+            let mut st = sp.rig_state();
+            st.insert(
+                r.node,
+                redres_agent::spool::Known::At {
+                    position: r.after.position,
+                    since: format!("operator reset-faults at {at} by {user}"),
+                },
+            );
+            sp.set_rig_state(&st)?;
         }
     }
     Ok(())

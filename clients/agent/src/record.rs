@@ -112,6 +112,10 @@ pub struct ExecutionRecord {
     pub drives: Vec<DriveRecord>,
     /// Quick-stop timing, if one happened.
     pub quick_stop: Option<QuickStop>,
+    /// The execution this record closes (spooled with the started mark and given to the
+    /// service's start); `None` for a refusal before any start.
+    #[serde(default)]
+    pub execution_id: Option<uuid::Uuid>,
 }
 
 impl ExecutionRecord {
@@ -131,6 +135,7 @@ impl ExecutionRecord {
             }],
             drives: Vec::new(),
             quick_stop: None,
+            execution_id: None,
         }
     }
 }
@@ -229,6 +234,7 @@ impl ExecutionRecord {
             status,
             events,
             samples,
+            execution_id: self.execution_id,
         }
     }
 }

@@ -14,7 +14,10 @@
 
 use crate::error::{Error, Result};
 use crate::record::ExecutionRecord;
-use redres_api::{Approval, Execution, ExecutionReport, Lease, LeaseRequest, Problem};
+use redres_api::{
+    Approval, Execution, ExecutionReport, ExecutionStart, Lease, LeaseRequest, Problem,
+    StartRequest,
+};
 use serde_json::Value;
 use std::collections::VecDeque;
 use std::sync::Mutex;
@@ -30,6 +33,9 @@ pub trait ServiceClient: Send + Sync {
     /// Uploads the execution record of `job` (`POST /v1/jobs/{id}/executions`, body
     /// [`ExecutionRecord::to_report`]).
     async fn upload_execution(&self, job: Uuid, record: &ExecutionRecord) -> Result<()>;
+    /// Tells the service the execution of leased `job` starts (`POST /v1/jobs/{id}/start`):
+    /// from its answer on, the approval is spent and the job never leased again.
+    async fn start_execution(&self, job: Uuid, req: &StartRequest) -> Result<ExecutionStart>;
 }
 
 /// reqwest implementation against service/docs/INTERFACE.md paths, with `Authorization: Bearer TOKEN`.
@@ -196,6 +202,18 @@ impl ServiceClient for HttpService {
     async fn upload_execution(&self, job: Uuid, record: &ExecutionRecord) -> Result<()> {
         self.post_report(job, &record.to_report()).await.map(|_| ())
     }
+
+    async fn start_execution(&self, job: Uuid, req: &StartRequest) -> Result<ExecutionStart> {
+        let r = self
+            .http
+            .post(format!("{}/v1/jobs/{job}/start", self.base))
+            .bearer_auth(&self.token)
+            .json(req)
+            .send()
+            .await
+            .map_err(http_err)?;
+        check(r).await?.json().await.map_err(http_err)
+    }
 }
 
 /// In-memory service for tests: queued leases, plans by job id, uploaded records, and a switch
@@ -216,6 +234,10 @@ pub struct FakeService {
     pub down_after_fetch: std::sync::atomic::AtomicBool,
     /// Uploads for these jobs are answered with this HTTP status (a problem+json error).
     pub refuse_uploads: Mutex<Vec<(Uuid, u16)>>,
+    pub starts: Mutex<Vec<(Uuid, StartRequest)>>,
+    pub refuse_starts: std::sync::atomic::AtomicBool,
+    /// The service becomes unreachable right after acknowledging a start.
+    pub down_after_start: std::sync::atomic::AtomicBool,
 }
 
 impl FakeService {
@@ -311,5 +333,34 @@ impl ServiceClient for FakeService {
             .unwrap_or_else(|e| e.into_inner())
             .push((job, record.clone()));
         Ok(())
+    }
+
+    async fn start_execution(&self, job: Uuid, req: &StartRequest) -> Result<ExecutionStart> {
+        self.is_down()?;
+        if self.refuse_starts.load(std::sync::atomic::Ordering::SeqCst) {
+            return Err(Error::Api {
+                status: 409,
+                detail: format!("fake service refuses the start of job {job}"),
+                problem: None,
+            });
+        }
+        self.starts
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push((job, req.clone()));
+        if self
+            .down_after_start
+            .load(std::sync::atomic::Ordering::SeqCst)
+        {
+            self.down.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
+        let now = time::OffsetDateTime::now_utc();
+        Ok(ExecutionStart {
+            execution_id: req.execution_id,
+            started_by: "fake-agent".into(),
+            started_at: now,
+            lease_expires_at: now + time::Duration::minutes(10),
+            recorded: false,
+        })
     }
 }

@@ -217,6 +217,52 @@ pub struct Job {
     /// on its own.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub study_id: Option<Uuid>,
+    /// The execution the current approval was spent on, once an agent started it
+    /// (`POST /v1/jobs/{id}/start`): from then on the job is never leased again, and a new run
+    /// needs a new approval (possible once the execution has a final record).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution: Option<ExecutionStart>,
+}
+
+/// `POST /v1/jobs/{id}/start` `{rig, plan_sha256, execution_id}`: the agent tells the service,
+/// before its first motion frame, that it starts executing the job it leased. The approval is
+/// spent: the job is never leased again. The execution's record (from the agent, or from the
+/// service when the started lease expires without one) carries the same `execution_id`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "rig": "rig-1", "plan_sha256": "9f2c0e1d6b0c4f4e8a0d2b7d1c9e3f5a6b7c8d9e0f1a2b3c4d5e6f708192a3b4",
+    "execution_id": "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12"
+}))]
+pub struct StartRequest {
+    /// The rig (must match the approval).
+    pub rig: String,
+    /// Digest of the plan about to run (must match the approval).
+    pub plan_sha256: String,
+    /// The agent's id for this execution (a UUID it spooled with its "started" mark); its
+    /// record must name the same id.
+    pub execution_id: Uuid,
+}
+
+/// A started execution of a job (`200` answer of `POST /v1/jobs/{id}/start`, and
+/// `Job.execution`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ExecutionStart {
+    /// The execution's id (the id of its record).
+    pub execution_id: Uuid,
+    /// Name of the agent token that started it.
+    pub started_by: String,
+    /// When the service took the start (RFC 3339, UTC).
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub started_at: OffsetDateTime,
+    /// Until when the started execution is the agent's: without a final record by then the
+    /// service records it `failed` ("agent lost during execution").
+    #[serde(with = "time::serde::rfc3339")]
+    #[schema(value_type = String, format = DateTime)]
+    pub lease_expires_at: OffsetDateTime,
+    /// Whether a final record exists.
+    pub recorded: bool,
 }
 
 /// Why a job failed.
@@ -385,6 +431,12 @@ pub struct ExecutionReport {
     /// Measured samples per drive.
     #[serde(default)]
     pub samples: Vec<DriveSamples>,
+    /// The execution this record closes (the id given to `POST /v1/jobs/{id}/start`); it
+    /// becomes the record's `id`. One record per execution id: a record posted again with the
+    /// same id is answered with the stored one, and an agent's record replaces the one the
+    /// service wrote when it presumed the agent lost. Absent for a refusal before any start.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution_id: Option<Uuid>,
 }
 
 /// A stored execution record (`201` answer, and items of `GET /v1/jobs/{id}/executions`).
@@ -433,6 +485,8 @@ pub struct ExecutionSchema {
     events: Vec<ExecutionEvent>,
     /// Measured samples per drive.
     samples: Vec<DriveSamples>,
+    /// The execution this record closes (equal to `id`), when it was started.
+    execution_id: Option<Uuid>,
 }
 
 impl utoipa::PartialSchema for Execution {
@@ -563,6 +617,7 @@ mod tests {
                 status: ExecutionStatus::Completed,
                 events: vec![],
                 samples: vec![],
+                execution_id: None,
             },
         };
         let v = serde_json::to_value(&e).unwrap();
@@ -585,6 +640,7 @@ mod tests {
                 status: ExecutionStatus::Running,
                 events: vec![],
                 samples: vec![],
+                execution_id: Some(Uuid::nil()),
             },
         };
         let v = serde_json::to_value(&e).unwrap();

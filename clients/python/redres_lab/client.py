@@ -378,7 +378,9 @@ class Redres(_Base):
         return _parse(_cancel_job, self.client, resp)
 
     def approve(self, job_id: str, rig: str) -> Approval:
-        """Approve a succeeded, feasible plan for ``rig`` (needs an approver token)."""
+        """Approve a succeeded, feasible plan for ``rig`` (needs an approver token). An approval
+        allows one run; once that run has its final execution record, ``approve`` again allows
+        another (the job's ``execution`` shows the run the approval was spent on)."""
         kw = _approve_job._get_kwargs(str(job_id), body=_Body({"rig": rig}))
         resp = self._send(kw, retry_429=False)
         return _parse(_approve_job, self.client, resp)

@@ -6,11 +6,13 @@ use axum::extract::{Path, State};
 use axum::http::{header, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
-use redres_api::{Execution, ExecutionList, ExecutionReport, Lease, LeaseRequest};
+use redres_api::{
+    Execution, ExecutionList, ExecutionReport, ExecutionStart, Lease, LeaseRequest, StartRequest,
+};
 
 use super::extract::{job_id, Agent, JsonBody};
 use super::problem::ApiError;
-use super::responses::{ExecutionProblems, LeaseProblems, ReadJobProblems};
+use super::responses::{ExecutionProblems, LeaseProblems, ReadJobProblems, StartProblems};
 use crate::application::Jobs;
 use crate::auth::{Caller, Role};
 
@@ -43,13 +45,36 @@ pub async fn agent_lease(
     .into_response())
 }
 
+/// Start the execution of a leased job, before the first motion frame: the approval is spent.
+#[utoipa::path(
+    post, path = "/v1/jobs/{id}/start", tag = "agent",
+    params(("id" = String, Path, description = "Job id")),
+    request_body = StartRequest,
+    responses(
+        (status = 200, description = "Started (or this agent's retry of the same start): the \
+            job is never leased again; its record must name this execution_id", body = ExecutionStart),
+        StartProblems,
+    ),
+    security(("bearer" = []))
+)]
+pub async fn start_execution(
+    State(jobs): State<Jobs>,
+    Agent(caller): Agent,
+    Path(id): Path<String>,
+    JsonBody(req): JsonBody<StartRequest>,
+) -> Result<Json<ExecutionStart>, ApiError> {
+    let id = job_id(&id)?;
+    Ok(Json(jobs.start(id, &caller.name, req).await?))
+}
+
 /// Store an execution record of an approved job.
 #[utoipa::path(
     post, path = "/v1/jobs/{id}/executions", tag = "agent",
     params(("id" = String, Path, description = "Job id")),
     request_body = ExecutionReport,
     responses(
-        (status = 201, description = "Stored", body = Execution),
+        (status = 201, description = "Stored (or it replaced the service's 'agent lost' record of the same execution_id)", body = Execution),
+        (status = 200, description = "A record of this execution_id was already stored: that record, unchanged", body = Execution),
         ExecutionProblems,
     ),
     security(("bearer" = []))
@@ -61,10 +86,15 @@ pub async fn post_execution(
     JsonBody(report): JsonBody<ExecutionReport>,
 ) -> Result<Response, ApiError> {
     let id = job_id(&id)?;
-    let exec = jobs
+    let (exec, created) = jobs
         .record_execution(id, &caller.name, caller.role == Role::Admin, report)
         .await?;
-    let mut resp = (StatusCode::CREATED, Json(exec)).into_response();
+    let status = if created {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
+    };
+    let mut resp = (status, Json(exec)).into_response();
     if let Ok(v) = HeaderValue::from_str(&format!("/v1/jobs/{id}/executions")) {
         resp.headers_mut().insert(header::LOCATION, v);
     }

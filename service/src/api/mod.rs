@@ -180,6 +180,7 @@ pub fn app(state: AppState) -> Router {
         )
         .route("/v1/robots/default", get(jobs::default_robot))
         .route("/v1/agent/lease", post(agent::agent_lease))
+        .route("/v1/jobs/{id}/start", post(agent::start_execution))
         .route(
             "/v1/studies",
             post(studies::submit_study).get(studies::list_studies),

@@ -78,10 +78,18 @@ const NO_JOB: P = p(404, "No such job");
 const NO_STUDY: P = p(404, "No such study");
 const KEY_REUSED: P = p(409, "Idempotency key reused with a different body");
 const NOT_SUCCEEDED: P = p(409, "The job has not succeeded (yet)");
-const NOT_APPROVABLE: P = p(409, "Not succeeded, not feasible, or already approved");
+const NOT_APPROVABLE: P = p(
+    409,
+    "Not succeeded, not feasible, or approved and not yet run to a final record",
+);
 const NOT_EXECUTABLE: P = p(
     409,
     "Not approved, rig or digest mismatch, or leased to another agent",
+);
+const NOT_STARTABLE: P = p(
+    409,
+    "Not approved, rig or digest mismatch, not leased to the caller (or its lease expired), or \
+     the approval already spent on another execution",
 );
 const TOO_LARGE: P = p(413, "Body too large");
 const NOT_JSON: P = p(415, "Not JSON");
@@ -175,6 +183,10 @@ problems! {
     ExecutionProblems => [
         MALFORMED, INVALID, UNAUTHORIZED, NOT_AGENT, NO_JOB, NOT_EXECUTABLE, TOO_LARGE,
         NOT_JSON, STORE_DOWN,
+    ];
+    /// Starting a leased job's execution.
+    StartProblems => [
+        MALFORMED, INVALID, UNAUTHORIZED, NOT_AGENT, NO_JOB, NOT_STARTABLE, NOT_JSON, STORE_DOWN,
     ];
     /// A read of one study (status, results as CSV).
     ReadStudyProblems => [UNAUTHORIZED, NO_STUDY, STORE_DOWN];

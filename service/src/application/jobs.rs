@@ -11,7 +11,8 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use redres_api::{
-    Approval, EvaluateRequest, Execution, ExecutionReport, Job, JobStatus, SubmitJob,
+    Approval, EvaluateRequest, Execution, ExecutionEvent, ExecutionReport, ExecutionStart,
+    ExecutionStatus, Job, JobStatus, StartRequest, SubmitJob,
 };
 use time::OffsetDateTime;
 use tokio::sync::Semaphore;
@@ -24,7 +25,8 @@ use crate::domain::agent::{check_report, check_rig};
 use crate::domain::jobs::{evaluate, validate_inputs, ValidJob};
 use crate::metrics::{Metrics, Snapshot};
 use crate::store::{
-    ApproveOutcome, CancelOutcome, Inserted, JobRecord, JobStore, ListQuery, NewJob,
+    AddedExecution, ApproveOutcome, CancelOutcome, Inserted, JobRecord, JobStore, ListQuery,
+    NewJob, StartOutcome,
 };
 
 /// The job side of the service (cheap to clone).
@@ -72,6 +74,58 @@ pub struct Readiness {
     pub not_ready: Option<String>,
 }
 
+/// The started execution of a job record, if any.
+fn execution_start(r: &JobRecord) -> Option<ExecutionStart> {
+    Some(ExecutionStart {
+        execution_id: r.execution_id?,
+        started_by: r.execution_started_by.clone().unwrap_or_default(),
+        started_at: r.execution_started_at?,
+        // After a final record the lease is gone: the start time stands in.
+        lease_expires_at: r
+            .agent_lease_expires_at
+            .or(r.execution_started_at)
+            .unwrap_or(OffsetDateTime::UNIX_EPOCH),
+        recorded: r.executed,
+    })
+}
+
+/// The record the service writes for a started execution whose agent lease expired without a
+/// final record: `failed`, naming the execution and the last contact.
+fn lost_report(r: &JobRecord) -> ExecutionReport {
+    let approval = r.approval.as_ref();
+    let eid = r.execution_id.map(|u| u.to_string()).unwrap_or_default();
+    let started = r
+        .execution_started_at
+        .and_then(|t| {
+            t.format(&time::format_description::well_known::Rfc3339)
+                .ok()
+        })
+        .unwrap_or_else(|| "unknown".into());
+    let by = r.execution_started_by.as_deref().unwrap_or("unknown");
+    let message = format!(
+        "agent stopped during execution: agent lost during execution {eid}; last contact          {started} (start by {by}); no record before its lease expired. The drives' own          supervision (consumer heartbeat, IPM buffer) is what stopped them; the last state known          to the service is \"started\""
+    );
+    ExecutionReport {
+        rig: approval.map(|a| a.rig.clone()).unwrap_or_default(),
+        plan_sha256: approval.map(|a| a.plan_sha256.clone()).unwrap_or_default(),
+        status: ExecutionStatus::Failed,
+        events: vec![
+            ExecutionEvent {
+                t: 0.0,
+                kind: "agent_lost".into(),
+                message: Some(message.clone()),
+            },
+            ExecutionEvent {
+                t: 0.0,
+                kind: "cause".into(),
+                message: Some(message),
+            },
+        ],
+        samples: Vec::new(),
+        execution_id: r.execution_id,
+    }
+}
+
 fn not_found(id: Uuid) -> AppError {
     AppError::NotFound(format!("no job {id}"))
 }
@@ -107,6 +161,7 @@ impl Jobs {
             JobStatus::Succeeded => (1.0, None),
             _ => (r.progress, None),
         };
+        let execution = execution_start(&r);
         Job {
             id: r.id,
             status: r.status,
@@ -121,6 +176,7 @@ impl Jobs {
             approval: r.approval,
             attempts: r.attempts,
             study_id: r.study_id,
+            execution,
         }
     }
 
@@ -262,11 +318,18 @@ impl Jobs {
     pub async fn approve(&self, id: Uuid, by: &str, rig: String) -> Result<Approval, AppError> {
         check_rig("rig", &rig)?;
         let r = self.store.get(id).await?.ok_or_else(|| not_found(id))?;
-        if let Some(a) = r.approval {
-            return Err(AppError::Conflict(format!(
-                "job {id} was already approved by {} for rig {}; approvals are immutable",
-                a.approved_by, a.rig
-            )));
+        if let Some(a) = &r.approval {
+            if !r.executed {
+                let why = match r.execution_id {
+                    Some(e) => format!("its execution {e} has started and has no final record yet"),
+                    None => "it has not run yet".to_string(),
+                };
+                return Err(AppError::Conflict(format!(
+                    "job {id} is approved by {} for rig {} and {why}; a new approval is \
+                     possible once that run has a final record",
+                    a.approved_by, a.rig
+                )));
+            }
         }
         if r.status != JobStatus::Succeeded {
             return Err(AppError::Conflict(format!(
@@ -297,7 +360,8 @@ impl Jobs {
             }
             ApproveOutcome::NotFound => Err(not_found(id)),
             ApproveOutcome::AlreadyApproved(_) => Err(AppError::Conflict(format!(
-                "job {id} was already approved; approvals are immutable"
+                "job {id} is approved and has not finished a run; a new approval is possible \
+                 once that run has a final record"
             ))),
             ApproveOutcome::NotApprovable(r) => Err(AppError::Conflict(format!(
                 "job {id} is {} (feasible: {:?}); it cannot be approved",
@@ -309,6 +373,7 @@ impl Jobs {
     /// Lease the oldest approved, not yet executed job of `rig` to `agent`, if any.
     pub async fn lease(&self, rig: &str, agent: &str) -> Result<Option<Leased>, AppError> {
         check_rig("rig", rig)?;
+        self.expire_started().await?;
         let lease = Duration::from_secs_f64(self.config.agent_lease_s);
         let Some(r) = self.store.lease_for_agent(rig, agent, lease).await? else {
             return Ok(None);
@@ -328,15 +393,106 @@ impl Jobs {
         }))
     }
 
+    /// Records `failed` every started execution whose agent lease expired without a final
+    /// record ("agent lost during execution"); run on every lease, every read of executions
+    /// and once a second ([`Jobs::supervise_started`]).
+    pub async fn expire_started(&self) -> Result<(), AppError> {
+        for e in self.store.expire_started(lost_report).await? {
+            tracing::error!(
+                job = %e.job_id,
+                execution = %e.id,
+                "agent lost during execution: no record before its lease expired; recorded failed"
+            );
+        }
+        Ok(())
+    }
+
+    /// Runs [`Jobs::expire_started`] every second until the process ends.
+    pub fn supervise_started(&self) {
+        let me = self.clone();
+        tokio::spawn(async move {
+            let mut iv = tokio::time::interval(Duration::from_secs(1));
+            loop {
+                iv.tick().await;
+                if me.pool.draining() {
+                    return;
+                }
+                if let Err(e) = me.expire_started().await {
+                    tracing::warn!("checking started executions: {e}");
+                }
+            }
+        });
+    }
+
+    /// The agent `agent`, holding the agent lease on job `id`, starts execution
+    /// `req.execution_id` before its first motion frame: the approval is spent (the job is
+    /// never leased again) and the lease is renewed for `agent_lease_s`. A retry with the same
+    /// id by the same agent answers the same start.
+    pub async fn start(
+        &self,
+        id: Uuid,
+        agent: &str,
+        req: StartRequest,
+    ) -> Result<ExecutionStart, AppError> {
+        check_rig("rig", &req.rig)?;
+        let r = self.store.get(id).await?.ok_or_else(|| not_found(id))?;
+        let Some(approval) = &r.approval else {
+            return Err(AppError::Conflict(format!("job {id} is not approved")));
+        };
+        if approval.rig != req.rig {
+            return Err(AppError::Conflict(format!(
+                "job {id} is approved for rig {}, not {}",
+                approval.rig, req.rig
+            )));
+        }
+        if !approval.plan_sha256.eq_ignore_ascii_case(&req.plan_sha256) {
+            return Err(AppError::Conflict(format!(
+                "plan_sha256 {} does not match the approved plan of job {id} ({})",
+                req.plan_sha256, approval.plan_sha256
+            )));
+        }
+        let lease = Duration::from_secs_f64(self.config.agent_lease_s);
+        match self
+            .store
+            .start_execution(id, agent, req.execution_id, lease)
+            .await?
+        {
+            StartOutcome::NotFound => Err(not_found(id)),
+            StartOutcome::Started(r) => {
+                tracing::info!(job = %id, agent, execution = %req.execution_id, "execution started; approval spent");
+                execution_start(&r)
+                    .ok_or_else(|| AppError::Internal("started job without a start".into()))
+            }
+            StartOutcome::Refused(r) => {
+                let now = OffsetDateTime::now_utc();
+                let why = if r.executed {
+                    "it already has a final execution record; a new run needs a new approval"
+                        .to_string()
+                } else if let Some(e) = r.execution_id {
+                    format!("its approval was already spent on execution {e}; a new run needs a new approval")
+                } else if r.agent_lease_owner.as_deref() != Some(agent) {
+                    "it is not leased to this agent (lease it first)".to_string()
+                } else if r.agent_lease_expires_at.is_none_or(|t| t < now) {
+                    "this agent's lease on it expired; lease it again".to_string()
+                } else {
+                    "it cannot be started".to_string()
+                };
+                Err(AppError::Conflict(format!("job {id}: not started: {why}")))
+            }
+        }
+    }
+
     /// Store an execution record of an approved job, posted by `agent` (`admin`: may post for a
-    /// job leased to another agent).
+    /// job leased to another agent). One record per execution id: `Ok((record, true))` when
+    /// stored or when it replaced the service's presumption, `Ok((stored, false))` when a
+    /// record with this execution id already existed (a retry).
     pub async fn record_execution(
         &self,
         id: Uuid,
         agent: &str,
         admin: bool,
-        report: ExecutionReport,
-    ) -> Result<Execution, AppError> {
+        mut report: ExecutionReport,
+    ) -> Result<(Execution, bool), AppError> {
         check_report(&report)?;
         let r = self.store.get(id).await?.ok_or_else(|| not_found(id))?;
         let Some(approval) = &r.approval else {
@@ -353,7 +509,19 @@ impl Jobs {
                 "plan_sha256 does not match the approved plan of job {id}"
             )));
         }
-        if r.executed {
+        match (r.execution_id, report.execution_id) {
+            (Some(started), Some(named)) if started != named => {
+                return Err(AppError::Conflict(format!(
+                    "job {id} was started as execution {started}; this record names execution \
+                     {named}"
+                )));
+            }
+            // An agent that does not name its execution answers the one it started.
+            (Some(started), None) => report.execution_id = Some(started),
+            _ => {}
+        }
+        let same_execution = report.execution_id.is_some() && report.execution_id == r.execution_id;
+        if r.executed && !same_execution {
             return Err(AppError::Conflict(format!(
                 "job {id} already has a final execution record"
             )));
@@ -367,22 +535,39 @@ impl Jobs {
             }
         }
         let exec = Execution {
-            id: Uuid::now_v7(),
+            id: report.execution_id.unwrap_or_else(Uuid::now_v7),
             job_id: id,
             recorded_by: agent.to_string(),
             recorded_at: now,
             report,
         };
-        self.store
-            .add_execution(&exec, exec.report.status.is_final())
-            .await?;
-        tracing::info!(job = %id, agent, status = ?exec.report.status, "execution recorded");
-        Ok(exec)
+        let is_final = exec.report.status.is_final();
+        Ok(match self.store.add_execution(&exec, is_final).await? {
+            AddedExecution::Created(e) => {
+                tracing::info!(job = %id, agent, status = ?e.report.status, "execution recorded");
+                (e, true)
+            }
+            AddedExecution::Replaced(e) => {
+                tracing::warn!(job = %id, agent, execution = %e.id, status = ?e.report.status,
+                    "the agent's record replaced the service's 'agent lost' record");
+                (e, true)
+            }
+            AddedExecution::Existing(e) => {
+                if e.job_id != id {
+                    return Err(AppError::Conflict(format!(
+                        "execution {} is a record of job {}, not {id}",
+                        e.id, e.job_id
+                    )));
+                }
+                (e, false)
+            }
+        })
     }
 
     /// The execution records of a job, oldest first.
     pub async fn executions(&self, id: Uuid) -> Result<Vec<Execution>, AppError> {
         self.store.get(id).await?.ok_or_else(|| not_found(id))?;
+        self.expire_started().await?;
         Ok(self.store.executions(id).await?)
     }
 

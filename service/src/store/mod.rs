@@ -20,7 +20,7 @@ pub mod study;
 use std::collections::BTreeMap;
 use std::time::Duration;
 
-use redres_api::{Approval, Execution, JobError, JobStatus};
+use redres_api::{Approval, Execution, ExecutionReport, JobError, JobStatus};
 use redres_model::Strategy;
 use time::OffsetDateTime;
 use uuid::Uuid;
@@ -112,8 +112,14 @@ pub struct JobRecord {
     pub agent_lease_owner: Option<String>,
     /// Agent lease expiry.
     pub agent_lease_expires_at: Option<OffsetDateTime>,
-    /// Whether a final execution record was posted.
+    /// Whether a final execution record was posted (for the current approval).
     pub executed: bool,
+    /// The execution the current approval was spent on, once an agent started it.
+    pub execution_id: Option<Uuid>,
+    /// When the agent started it (the service's clock).
+    pub execution_started_at: Option<OffsetDateTime>,
+    /// The agent token that started it.
+    pub execution_started_by: Option<String>,
     /// The study this job is a child of (studies' children do not count against the
     /// interactive queue bound).
     pub study_id: Option<Uuid>,
@@ -184,9 +190,36 @@ pub enum ApproveOutcome {
     Approved(JobRecord),
     /// Not approvable (not succeeded, or not feasible); the job as it is.
     NotApprovable(JobRecord),
-    /// Already approved (approvals are immutable).
+    /// Already approved and not yet run (an approval is immutable; a new one is possible once
+    /// the execution it was spent on has a final record).
     AlreadyApproved(JobRecord),
 }
+
+/// What [`JobStore::start_execution`] found.
+#[derive(Debug, Clone)]
+pub enum StartOutcome {
+    /// No such job.
+    NotFound,
+    /// Started now, or already started with this execution id by this agent (a retry).
+    Started(JobRecord),
+    /// Not startable by this agent with this id; the job as it is (the caller says why).
+    Refused(JobRecord),
+}
+
+/// What [`JobStore::add_execution`] did.
+#[derive(Debug, Clone)]
+pub enum AddedExecution {
+    /// Stored as a new record.
+    Created(Execution),
+    /// Replaced the record the service wrote when it presumed the agent lost (same id).
+    Replaced(Execution),
+    /// A record with this id exists (a retry, or the service's presumption answered by a
+    /// record that is not final): the stored one, unchanged.
+    Existing(Execution),
+}
+
+/// `recorded_by` of the records the service writes itself (an agent lost during execution).
+pub const SERVICE_RECORDER: &str = "service";
 
 /// Startup recovery result.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -271,8 +304,29 @@ pub trait JobStore: study::StudyStore + Send + Sync + 'static {
         lease: Duration,
     ) -> StoreResult<Option<JobRecord>>;
 
+    /// Mark the approval of job `id` spent: `agent`, holding an unexpired agent lease on it,
+    /// starts execution `execution_id`; the agent lease is renewed for `lease`. A job that
+    /// is started is never leased again. Idempotent for the same agent and id.
+    async fn start_execution(
+        &self,
+        id: Uuid,
+        agent: &str,
+        execution_id: Uuid,
+        lease: Duration,
+    ) -> StoreResult<StartOutcome>;
+
+    /// Started executions whose agent lease expired without a final record: each gets a
+    /// `failed` record (id = its execution id, `recorded_by` [`SERVICE_RECORDER`]) built by
+    /// `report(job record)`, and its job is marked executed. Returns the records written.
+    async fn expire_started(
+        &self,
+        report: for<'j> fn(&'j JobRecord) -> ExecutionReport,
+    ) -> StoreResult<Vec<Execution>>;
+
     /// Store an execution record; a final one marks the job executed and ends the agent lease.
-    async fn add_execution(&self, exec: &Execution, is_final: bool) -> StoreResult<()>;
+    /// One record per id: a record whose id exists replaces it only when the existing one was
+    /// written by the service ([`SERVICE_RECORDER`]) and the new one is final.
+    async fn add_execution(&self, exec: &Execution, is_final: bool) -> StoreResult<AddedExecution>;
 
     /// The execution records of a job, oldest first.
     async fn executions(&self, job: Uuid) -> StoreResult<Vec<Execution>>;

@@ -23,8 +23,9 @@ use sqlx::{Database, Row};
 use uuid::Uuid;
 
 use super::{
-    backend, corrupt, counts_from, dur_ms, from_ms, to_ms, ApproveOutcome, CancelOutcome, Claimed,
-    Inserted, JobRecord, JobStore, ListQuery, NewJob, Outcome, Recovery, StoreError, StoreResult,
+    backend, corrupt, counts_from, dur_ms, from_ms, to_ms, AddedExecution, ApproveOutcome,
+    CancelOutcome, Claimed, Inserted, JobRecord, JobStore, ListQuery, NewJob, Outcome, Recovery,
+    StartOutcome, StoreError, StoreResult, SERVICE_RECORDER,
 };
 
 /// What a backend spells its own way. Implemented by [`super::sqlite::Sqlite`] and
@@ -101,7 +102,8 @@ impl<D: Dialect> SqlStore<D> {
 /// Columns of a [`JobRecord`] (everything but the request and the plan).
 pub(crate) const COLS: &str = "id, status, strategy, progress, created_by, created_at, \
     started_at, finished_at, attempts, error, plan_sha256, feasible, lease_owner, \
-    lease_expires_at, approval, agent_lease_owner, agent_lease_expires_at, executed, study_id";
+    lease_expires_at, approval, agent_lease_owner, agent_lease_expires_at, executed, study_id, \
+    execution_id, execution_started_at, execution_started_by";
 
 /// An id column of `row` as a [`Uuid`].
 pub(crate) fn read_id<D, R>(row: &R, col: &str) -> StoreResult<Uuid>
@@ -177,6 +179,9 @@ where
         agent_lease_expires_at: opt_t("agent_lease_expires_at")?,
         executed: row.try_get("executed").map_err(g)?,
         study_id: read_opt_id::<D, R>(row, "study_id", &id)?,
+        execution_id: read_opt_id::<D, R>(row, "execution_id", &id)?,
+        execution_started_at: opt_t("execution_started_at")?,
+        execution_started_by: row.try_get("execution_started_by").map_err(g)?,
     })
 }
 
@@ -548,9 +553,12 @@ where
     async fn approve(&self, id: Uuid, approval: Approval) -> StoreResult<ApproveOutcome> {
         let text = serde_json::to_string(&approval).unwrap_or_default();
         let row = sqlx::query::<D::Db>(&format!(
-            "UPDATE jobs SET approval = $1, approval_rig = $2, approved_at = $3 \
-             WHERE id = $4 AND status = 'succeeded' AND feasible = TRUE AND approval IS NULL \
-               AND plan_sha256 = $5 \
+            "UPDATE jobs SET approval = $1, approval_rig = $2, approved_at = $3, \
+               executed = FALSE, execution_id = NULL, execution_started_at = NULL, \
+               execution_started_by = NULL, agent_lease_owner = NULL, \
+               agent_lease_expires_at = NULL \
+             WHERE id = $4 AND status = 'succeeded' AND feasible = TRUE \
+               AND (approval IS NULL OR executed = TRUE) AND plan_sha256 = $5 \
              RETURNING {COLS}"
         ))
         .bind(text)
@@ -581,6 +589,7 @@ where
         let row = sqlx::query::<D::Db>(&format!(
             "UPDATE jobs SET agent_lease_owner = $1, agent_lease_expires_at = {now} + $2 \
              WHERE id = (SELECT id FROM jobs WHERE approval_rig = $3 AND executed = FALSE \
+                           AND execution_started_at IS NULL \
                            AND (agent_lease_owner IS NULL OR agent_lease_expires_at < {now} \
                                 OR agent_lease_owner = $1) \
                          ORDER BY approved_at, id LIMIT 1{}) \
@@ -596,21 +605,121 @@ where
         row.as_ref().map(record::<D, _>).transpose()
     }
 
-    async fn add_execution(&self, exec: &Execution, is_final: bool) -> StoreResult<()> {
+    async fn start_execution(
+        &self,
+        id: Uuid,
+        agent: &str,
+        execution_id: Uuid,
+        lease: Duration,
+    ) -> StoreResult<StartOutcome> {
+        let now = D::NOW_MS;
+        // Only the holder of an unexpired agent lease, on a job without a final record, and
+        // either not started yet or started by the same agent with the same id (a retry whose
+        // answer was lost).
+        let row = sqlx::query::<D::Db>(&format!(
+            "UPDATE jobs SET execution_id = $1, \
+               execution_started_at = COALESCE(execution_started_at, {now}), \
+               execution_started_by = $2, agent_lease_expires_at = {now} + $3 \
+             WHERE id = $4 AND executed = FALSE AND approval IS NOT NULL \
+               AND agent_lease_owner = $2 AND agent_lease_expires_at >= {now} \
+               AND (execution_id IS NULL OR (execution_id = $1 AND execution_started_by = $2)) \
+             RETURNING {COLS}"
+        ))
+        .bind(D::id(execution_id))
+        .bind(agent.to_string())
+        .bind(dur_ms(lease))
+        .bind(D::id(id))
+        .fetch_optional(&self.pool)
+        .await
+        .map_err(backend)?;
+        if let Some(r) = row {
+            return Ok(StartOutcome::Started(record::<D, _>(&r)?));
+        }
+        Ok(match self.get_with(id).await? {
+            None => StartOutcome::NotFound,
+            Some(r) => StartOutcome::Refused(r),
+        })
+    }
+
+    async fn expire_started(
+        &self,
+        report: for<'j> fn(&'j JobRecord) -> ExecutionReport,
+    ) -> StoreResult<Vec<Execution>> {
+        let now = D::NOW_MS;
         let mut tx = self.pool.begin().await.map_err(backend)?;
-        sqlx::query::<D::Db>(
+        // One conditional UPDATE claims each expired started execution; an agent record that
+        // lands first makes `executed` TRUE and the row no longer matches.
+        let rows = sqlx::query::<D::Db>(&format!(
+            "UPDATE jobs SET executed = TRUE, agent_lease_owner = NULL, \
+               agent_lease_expires_at = NULL \
+             WHERE executed = FALSE AND execution_id IS NOT NULL \
+               AND agent_lease_expires_at < {now} \
+             RETURNING {COLS}"
+        ))
+        .fetch_all(&mut *tx)
+        .await
+        .map_err(backend)?;
+        let mut out = Vec::new();
+        for row in &rows {
+            let r = record::<D, _>(row)?;
+            let Some(eid) = r.execution_id else { continue };
+            let exec = Execution {
+                id: eid,
+                job_id: r.id,
+                recorded_by: SERVICE_RECORDER.to_string(),
+                recorded_at: time::OffsetDateTime::now_utc(),
+                report: report(&r),
+            };
+            // An agent record with this id already stored wins (nothing inserted).
+            sqlx::query::<D::Db>(
+                "INSERT INTO executions (id, job_id, recorded_by, recorded_at, report) \
+                 VALUES ($1, $2, $3, $4, $5) ON CONFLICT (id) DO NOTHING",
+            )
+            .bind(D::id(exec.id))
+            .bind(D::id(exec.job_id))
+            .bind(exec.recorded_by.clone())
+            .bind(to_ms(exec.recorded_at))
+            .bind(serde_json::to_string(&exec.report).unwrap_or_default())
+            .execute(&mut *tx)
+            .await
+            .map_err(backend)?;
+            out.push(exec);
+        }
+        tx.commit().await.map_err(backend)?;
+        Ok(out)
+    }
+
+    async fn add_execution(&self, exec: &Execution, is_final: bool) -> StoreResult<AddedExecution> {
+        let mut tx = self.pool.begin().await.map_err(backend)?;
+        let before = sqlx::query::<D::Db>("SELECT recorded_by FROM executions WHERE id = $1")
+            .bind(D::id(exec.id))
+            .fetch_optional(&mut *tx)
+            .await
+            .map_err(backend)?
+            .map(|r| r.try_get::<String, _>("recorded_by"))
+            .transpose()
+            .map_err(backend)?;
+        // One record per id: insert, or replace the service's presumption ("agent lost") by
+        // the agent's own final account; anything else keeps the stored record.
+        let changed = sqlx::query::<D::Db>(
             "INSERT INTO executions (id, job_id, recorded_by, recorded_at, report) \
-             VALUES ($1, $2, $3, $4, $5)",
+             VALUES ($1, $2, $3, $4, $5) \
+             ON CONFLICT (id) DO UPDATE SET recorded_by = excluded.recorded_by, \
+               recorded_at = excluded.recorded_at, report = excluded.report \
+             WHERE executions.recorded_by = $6 AND $7 AND executions.job_id = excluded.job_id",
         )
         .bind(D::id(exec.id))
         .bind(D::id(exec.job_id))
         .bind(exec.recorded_by.clone())
         .bind(to_ms(exec.recorded_at))
         .bind(serde_json::to_string(&exec.report).unwrap_or_default())
+        .bind(SERVICE_RECORDER.to_string())
+        .bind(is_final)
         .execute(&mut *tx)
         .await
         .map_err(backend)?;
-        if is_final {
+        let changed = D::rows_affected(&changed) > 0;
+        if is_final && changed {
             sqlx::query::<D::Db>(
                 "UPDATE jobs SET executed = TRUE, agent_lease_owner = NULL, \
                    agent_lease_expires_at = NULL WHERE id = $1",
@@ -620,8 +729,20 @@ where
             .await
             .map_err(backend)?;
         }
+        let row = sqlx::query::<D::Db>(
+            "SELECT id, job_id, recorded_by, recorded_at, report FROM executions WHERE id = $1",
+        )
+        .bind(D::id(exec.id))
+        .fetch_one(&mut *tx)
+        .await
+        .map_err(backend)?;
         tx.commit().await.map_err(backend)?;
-        Ok(())
+        let stored = execution_row::<D, _>(&row)?;
+        Ok(match (changed, before) {
+            (true, None) => AddedExecution::Created(stored),
+            (true, Some(_)) => AddedExecution::Replaced(stored),
+            (false, _) => AddedExecution::Existing(stored),
+        })
     }
 
     async fn executions(&self, job: Uuid) -> StoreResult<Vec<Execution>> {
@@ -633,26 +754,34 @@ where
         .fetch_all(&self.pool)
         .await
         .map_err(backend)?;
-        rows.iter()
-            .map(|r| {
-                let id = read_id::<D, _>(r, "id")?;
-                let report: String = r.try_get("report").map_err(backend)?;
-                let report: ExecutionReport =
-                    serde_json::from_str(&report).map_err(|e| corrupt(&id.to_string(), e))?;
-                Ok(Execution {
-                    id,
-                    job_id: job,
-                    recorded_by: r.try_get("recorded_by").map_err(backend)?,
-                    recorded_at: from_ms(r.try_get("recorded_at").map_err(backend)?),
-                    report,
-                })
-            })
-            .collect()
+        rows.iter().map(execution_row::<D, _>).collect()
     }
 
     async fn close(&self) {
         self.pool.close().await;
     }
+}
+
+/// An execution record from a row of `id, job_id, recorded_by, recorded_at, report`.
+pub(crate) fn execution_row<D, R>(r: &R) -> StoreResult<Execution>
+where
+    D: Dialect,
+    R: Row<Database = D::Db>,
+    for<'a> &'a str: sqlx::ColumnIndex<R>,
+    for<'r> String: sqlx::Decode<'r, D::Db> + sqlx::Type<D::Db>,
+    for<'r> i64: sqlx::Decode<'r, D::Db> + sqlx::Type<D::Db>,
+{
+    let id = read_id::<D, R>(r, "id")?;
+    let report: String = r.try_get("report").map_err(backend)?;
+    let report: ExecutionReport =
+        serde_json::from_str(&report).map_err(|e| corrupt(&id.to_string(), e))?;
+    Ok(Execution {
+        id,
+        job_id: read_id::<D, R>(r, "job_id")?,
+        recorded_by: r.try_get("recorded_by").map_err(backend)?,
+        recorded_at: from_ms(r.try_get("recorded_at").map_err(backend)?),
+        report,
+    })
 }
 
 /// `(status, n)` rows of a `GROUP BY status` count.

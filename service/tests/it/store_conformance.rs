@@ -13,7 +13,8 @@ use redres_model::Strategy;
 use redres_service::store::postgres::PostgresStore;
 use redres_service::store::sqlite::{Durability, SqliteStore};
 use redres_service::store::{
-    ApproveOutcome, CancelOutcome, Inserted, JobStore, ListQuery, NewJob, Outcome,
+    AddedExecution, ApproveOutcome, CancelOutcome, Inserted, JobStore, ListQuery, NewJob, Outcome,
+    StartOutcome, SERVICE_RECORDER,
 };
 use serde_json::json;
 use time::OffsetDateTime;
@@ -557,6 +558,118 @@ async fn agent_lease_and_executions(s: Store) {
     assert!(s.executions(Uuid::now_v7()).await.unwrap().is_empty());
 }
 
+/// Issue 23: a started execution spends the approval (never leased again, not by its holder
+/// either); its lease expiring without a record makes exactly one service record with the
+/// execution's id, which the agent's own final record then replaces (still one); a retry of
+/// the same record is answered with the stored one; a new approval is possible once the run
+/// has its record, and clears the start.
+async fn execution_start_spends_the_approval(s: Store) {
+    let sha = "ab".repeat(32);
+    let j = succeeded(&s, true).await;
+    s.approve(j, approval("rig-1", &sha)).await.unwrap();
+    let eid = Uuid::now_v7();
+    // Not leased: no start.
+    assert!(matches!(
+        s.start_execution(j, "a1", eid, SHORT).await.unwrap(),
+        StartOutcome::Refused(_)
+    ));
+    s.lease_for_agent("rig-1", "a1", LONG)
+        .await
+        .unwrap()
+        .unwrap();
+    // Another agent cannot start it.
+    assert!(matches!(
+        s.start_execution(j, "a2", eid, SHORT).await.unwrap(),
+        StartOutcome::Refused(_)
+    ));
+    match s.start_execution(j, "a1", eid, SHORT).await.unwrap() {
+        StartOutcome::Started(r) => {
+            assert_eq!(r.execution_id, Some(eid));
+            assert!(r.execution_started_at.is_some());
+        }
+        other => panic!("{other:?}"),
+    }
+    // The same start again (a lost answer): the same; another id: refused.
+    assert!(matches!(
+        s.start_execution(j, "a1", eid, SHORT).await.unwrap(),
+        StartOutcome::Started(_)
+    ));
+    assert!(matches!(
+        s.start_execution(j, "a1", Uuid::now_v7(), SHORT)
+            .await
+            .unwrap(),
+        StartOutcome::Refused(_)
+    ));
+    // Spent: never leased again, by its holder either.
+    assert!(s
+        .lease_for_agent("rig-1", "a1", LONG)
+        .await
+        .unwrap()
+        .is_none());
+    // Not yet expired (SHORT from the start): at most this one, never twice (checked below).
+    expire().await;
+    assert!(s
+        .lease_for_agent("rig-1", "a2", LONG)
+        .await
+        .unwrap()
+        .is_none());
+    let lost_recs = s.expire_started(|_| lost()).await.unwrap();
+    assert_eq!(lost_recs.len(), 1);
+    assert_eq!(lost_recs[0].id, eid);
+    assert!(
+        s.expire_started(|_| lost()).await.unwrap().is_empty(),
+        "once"
+    );
+    let ex = s.executions(j).await.unwrap();
+    assert_eq!(ex.len(), 1);
+    assert_eq!(ex[0].recorded_by, SERVICE_RECORDER);
+    assert!(s.get(j).await.unwrap().unwrap().executed);
+    // The agent's own final record replaces the presumption; a retry is answered with it.
+    let mut mine = execution(j, "failed");
+    mine.id = eid;
+    assert!(matches!(
+        s.add_execution(&mine, true).await.unwrap(),
+        AddedExecution::Replaced(_)
+    ));
+    let mut again = execution(j, "completed");
+    again.id = eid;
+    match s.add_execution(&again, true).await.unwrap() {
+        AddedExecution::Existing(e) => assert_eq!(e.report, mine.report),
+        other => panic!("{other:?}"),
+    }
+    let ex = s.executions(j).await.unwrap();
+    assert_eq!(ex.len(), 1, "one record per execution id");
+    assert_eq!(ex[0].recorded_by, "agent");
+    // A new approval for a run that has its record: the start is cleared, leasable again.
+    match s.approve(j, approval("rig-1", &sha)).await.unwrap() {
+        ApproveOutcome::Approved(r) => {
+            assert!(!r.executed);
+            assert_eq!(r.execution_id, None);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(matches!(
+        s.approve(j, approval("rig-1", &sha)).await.unwrap(),
+        ApproveOutcome::AlreadyApproved(_)
+    ));
+    assert_eq!(
+        s.lease_for_agent("rig-1", "a1", LONG)
+            .await
+            .unwrap()
+            .unwrap()
+            .id,
+        j
+    );
+}
+
+fn lost() -> ExecutionReport {
+    serde_json::from_value(json!({
+        "rig": "rig-1", "plan_sha256": "ab".repeat(32), "status": "failed",
+        "events": [{"t": 0.0, "kind": "agent_lost"}]
+    }))
+    .unwrap()
+}
+
 async fn with_sqlite<F, Fut>(body: F)
 where
     F: FnOnce(Store) -> Fut,
@@ -624,6 +737,7 @@ conformance!(
     requeue_all_running_when_exclusive,
     approval_rules,
     agent_lease_and_executions,
+    execution_start_spends_the_approval,
 );
 
 /// A shared PostgreSQL store (the default) never requeues a job whose lease is live, even when

@@ -91,14 +91,20 @@ export function approvalPanel(bundle, rerender) {
   const wrap = h('div', { class: 'approval', id: 'approval-panel', 'data-testid': 'approval-panel' });
   const ap = job.approval;
   const canApprove = hasRole('approver'); // true, false, or null when the service does not say
-  // what the service accepts (POST /v1/jobs/{id}/approval): a succeeded, feasible, unapproved plan
-  const approvable = job.status === 'succeeded' && !!plan && !!plan.feasible && !ap;
+  // what the service accepts (POST /v1/jobs/{id}/approval): a succeeded, feasible plan that is
+  // not approved, or whose approval was spent on a run that has its final record (issue 23: a
+  // new run needs a new approval)
+  const ex = job.execution;
+  const spent = !!ap && !!ex && !!ex.recorded;
+  const approvable = job.status === 'succeeded' && !!plan && !!plan.feasible && (!ap || spent);
   if (canApprove !== false && !bundle.denied) {
     let reason = null;
     if (job.status !== 'succeeded') reason = 'only a succeeded plan can be approved';
     else if (!plan || !plan.feasible) reason = 'plan is infeasible: it cannot be approved';
-    else if (ap) reason = 'already approved (an approved plan is immutable)';
-    const btn = h('button', { type: 'button', id: 'approve-button', 'data-testid': 'approve-button', class: 'primary approve', disabled: !!reason, title: reason || 'approve this plan for a rig' }, 'Approve for a rig…');
+    else if (ap && ex && !ex.recorded) reason = `approved and running (execution ${ex.execution_id}); a new approval is possible once it has a record`;
+    else if (ap && !spent) reason = 'already approved and not yet run (an approval allows one run)';
+    const label = spent ? 'Approve another run…' : 'Approve for a rig…';
+    const btn = h('button', { type: 'button', id: 'approve-button', 'data-testid': 'approve-button', class: 'primary approve', disabled: !!reason, title: reason || (spent ? 'the last approval was spent on a run; approve this plan for one more run' : 'approve this plan for a rig') }, label);
     btn.addEventListener('click', () => openApproveDialog(bundle, rerender));
     wrap.append(btn);
     if (reason) wrap.append(h('span', { class: 'muted reason' }, reason));
@@ -116,6 +122,13 @@ export function approvalPanel(bundle, rerender) {
       ' by ', h('strong', { 'data-field': 'approved_by' }, ap.approved_by || '—'),
       ' at ', h('span', { 'data-field': 'approved_at' }, fmtTime(ap.approved_at)),
       h('div', { class: 'mono sha' }, 'plan sha256 ', h('span', { 'data-field': 'plan_sha256' }, ap.plan_sha256 || '—'))));
+    if (ex) {
+      wrap.append(h('div', { id: 'execution-info', 'data-testid': 'execution-info', class: 'approval-info' },
+        spent ? 'Approval spent on execution ' : 'Running: execution ',
+        h('span', { class: 'mono', 'data-field': 'execution_id' }, ex.execution_id),
+        ' started by ', h('strong', {}, ex.started_by || '—'), ' at ', h('span', {}, fmtTime(ex.started_at)),
+        spent ? ' (recorded)' : ''));
+    }
   }
   return wrap;
 }

@@ -34,12 +34,14 @@
 //! confirmation that each drive is still (see [`stop`]).
 
 mod configure;
+mod faults;
 mod stop;
 mod stream;
 mod supervise;
 mod track;
 
 pub use configure::pdo_layout;
+pub use faults::{describe_code, read_faults, reset_faults, DriveFaults, ResetReport};
 pub use stop::{StillCheck, StopSample};
 
 use crate::config::{AgentConfig, Input};
@@ -50,6 +52,8 @@ use redres_canopen::master::{Master, Received};
 use redres_canopen::nmt::NmtState;
 use redres_canopen::{CanFrame, Transport};
 use std::collections::{BTreeMap, VecDeque};
+use std::future::Future;
+use std::pin::Pin;
 use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::mpsc::UnboundedReceiver;
@@ -147,6 +151,30 @@ struct Exec<'a> {
     quick_stop_at: Option<Instant>,
     /// When every drive was configured: a boot-up frame received after that is a reboot.
     configured_at: Option<Instant>,
+    /// Where the agent last left each drive (checked before anything is written).
+    last_known: crate::spool::RigState,
+    /// The spool's samples journal while the plan runs.
+    journal: Option<crate::spool::Journal>,
+    /// SYNCs since the journal was last handed to the OS.
+    journal_syncs: u32,
+}
+
+/// Called once every drive is configured and before the first frame that can move one (the
+/// enable sequence and the pre-positioning move): writes the durable started mark and tells
+/// the service. `Err(cause)` refuses the plan with nothing moved.
+pub type BeforeMotion<'a> =
+    Box<dyn FnOnce() -> Pin<Box<dyn Future<Output = Result<(), String>> + Send + 'a>> + Send + 'a>;
+
+/// What the agent loop adds to an execution: the hook before the first motion frame, where
+/// it last left each drive, and the samples journal.
+#[derive(Default)]
+pub struct Options<'a> {
+    /// See [`BeforeMotion`].
+    pub before_motion: Option<BeforeMotion<'a>>,
+    /// Per node, where the agent last left it (empty: nothing known, no check).
+    pub last_known: crate::spool::RigState,
+    /// Append the measured samples here while the plan runs (every 20 ms).
+    pub journal: Option<std::path::PathBuf>,
 }
 
 impl Exec<'_> {
@@ -225,6 +253,7 @@ impl Exec<'_> {
                             r?;
                         }
                         self.last_sync = now;
+                        self.spool_samples();
                         // Fixed cadence; after a long stall, restart it rather than burst.
                         self.next_sync += sync_period;
                         if now > self.next_sync + sync_period {
@@ -280,6 +309,25 @@ pub async fn execute(
     motion: &MotionPlan,
     plan_sha256: Option<String>,
 ) -> ExecutionRecord {
+    execute_with(transport, cfg, motion, plan_sha256, Options::default()).await
+}
+
+/// [`execute`] with the agent loop's [`Options`]: the drives' state, error register, error
+/// history and position are checked first (a drive in FAULT, or elsewhere than the agent left
+/// it, refuses the plan before any write); `before_motion` runs after the configuration and
+/// before the first frame that can move a drive.
+pub async fn execute_with(
+    transport: Arc<dyn Transport>,
+    cfg: &AgentConfig,
+    motion: &MotionPlan,
+    plan_sha256: Option<String>,
+    opts: Options<'_>,
+) -> ExecutionRecord {
+    let Options {
+        before_motion,
+        last_known,
+        journal,
+    } = opts;
     let (mut master, events) = Master::new(transport.clone());
     master.sdo_timeout = Duration::from_millis(100);
     let now = Instant::now();
@@ -329,10 +377,31 @@ pub async fn execute(
         events_log: Vec::new(),
         quick_stop_at: None,
         configured_at: None,
+        last_known,
+        journal: None,
+        journal_syncs: 0,
     };
     let result: Result<(), Halt> = async {
+        ex.check_drive_states().await?;
         ex.check_encoders().await?;
         ex.configure().await?;
+        if let Some(hook) = before_motion {
+            hook().await.map_err(Halt::Refused)?;
+            ex.event(
+                "execution_started",
+                None,
+                "started mark written (fsync) and the start acknowledged by the service".into(),
+            );
+        }
+        if let Some(p) = &journal {
+            ex.journal = match crate::spool::Journal::open(p) {
+                Ok(j) => Some(j),
+                Err(e) => {
+                    tracing::warn!(path = %p.display(), "samples journal unavailable: {e}");
+                    None
+                }
+            };
+        }
         ex.enable_and_preposition().await?;
         ex.prepare_ipm().await?;
         ex.start_and_run().await?;
@@ -346,6 +415,11 @@ pub async fn execute(
         }
         Err(Halt::Refused(cause)) => {
             ex.event("refused", None, cause.clone());
+            // The wire form's rule: a refusal's first event says why.
+            if let Some(e) = ex.events_log.pop() {
+                let at = ex.events_log.first().map_or(e.0, |f| f.0);
+                ex.events_log.insert(0, (at, e.1, e.2, e.3));
+            }
             (Outcome::Refused, Some(cause), None)
         }
         Err(Halt::Fault(cause)) => {

@@ -186,6 +186,7 @@ impl Exec<'_> {
                 .map(|l| l.rec)
                 .collect(),
             quick_stop,
+            execution_id: None,
         }
     }
 }

@@ -583,8 +583,9 @@ async fn service_outage_does_not_stop_the_plan_and_the_record_is_uploaded_later(
     let plan = example_plan(261, 0.005);
     let svc = FakeService::default();
     svc.add_job(JOB_1, "rig-1", plan.clone(), &plan_sha256(&plan));
-    // The service becomes unreachable right after handing out the plan.
-    svc.down_after_fetch.store(true, Ordering::SeqCst);
+    // The service becomes unreachable right after acknowledging the start (before it the
+    // agent must not move: issue 23, at most one motion per approval).
+    svc.down_after_start.store(true, Ordering::SeqCst);
     let dir = tempfile::tempdir().unwrap();
     let mut cfg = AgentConfig::example();
     cfg.spool_dir = Some(dir.path().to_string_lossy().into_owned());
@@ -595,11 +596,7 @@ async fn service_outage_does_not_stop_the_plan_and_the_record_is_uploaded_later(
     assert_eq!(record.status, Outcome::Succeeded, "{:?}", record.cause);
     assert_eq!(agent.pending(), 1);
     assert!(agent.service.uploaded().is_empty());
-    assert_eq!(
-        std::fs::read_dir(dir.path()).unwrap().count(),
-        1,
-        "record spooled to disk"
-    );
+    assert_eq!(spooled_records(dir.path()), 1, "record spooled to disk");
     // The agent restarts (new process) while the service is still down: the spool is reloaded.
     let svc = FakeService::default();
     svc.down.store(true, Ordering::SeqCst);
@@ -615,7 +612,19 @@ async fn service_outage_does_not_stop_the_plan_and_the_record_is_uploaded_later(
     assert_eq!(up.len(), 1);
     assert_eq!(up[0].0, JOB_1);
     assert_eq!(up[0].1.status, Outcome::Succeeded);
-    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    assert_eq!(spooled_records(dir.path()), 0);
+}
+
+/// Records waiting in a spool directory (`{job}.json`; not the rig state or the marks).
+fn spooled_records(dir: &std::path::Path) -> usize {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            n.ends_with(".json") && n.trim_end_matches(".json").parse::<uuid::Uuid>().is_ok()
+        })
+        .count()
 }
 
 #[tokio::test(start_paused = true)]
@@ -707,4 +716,138 @@ async fn the_services_default_two_stage_plan_runs_within_tolerance() {
             d.max_tracking_error_counts
         );
     }
+}
+
+const JOB_CRASHED: uuid::Uuid = uuid::Uuid::from_u128(0x7b1);
+
+/// Issue 23: the service does not take the start: nothing moves, the record is `refused`.
+#[tokio::test(start_paused = true)]
+async fn a_start_the_service_refuses_moves_nothing() {
+    let s = sim::start(Rig::six_axes_commissioned());
+    let calls = Arc::new(AtomicUsize::new(0));
+    let plan = example_plan(261, 0.005);
+    let svc = FakeService::default();
+    svc.add_job(JOB_1, "rig-1", plan.clone(), &plan_sha256(&plan));
+    svc.refuse_starts.store(true, Ordering::SeqCst);
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = AgentConfig::example();
+    cfg.spool_dir = Some(dir.path().to_string_lossy().into_owned());
+    let mut agent = Agent::new(cfg, svc, counting_factory(&s, calls.clone())).unwrap();
+    let Pass::Handled { record, .. } = agent.run_once().await.unwrap() else {
+        panic!("no job")
+    };
+    assert_eq!(record.status, Outcome::Refused, "{:?}", record.cause);
+    let cause = record.cause.unwrap();
+    assert!(cause.contains("did not acknowledge the start"), "{cause}");
+    let rig = s.rig.lock().unwrap();
+    assert!(rig.motion_start().is_none(), "no drive started");
+    for n in rig.nodes() {
+        assert_ne!(
+            n.snapshot().0,
+            State::OperationEnabled,
+            "node {} enabled",
+            n.id()
+        );
+    }
+    assert!(
+        redres_agent::spool::Spool::open(dir.path())
+            .unwrap()
+            .interrupted()
+            .unwrap()
+            .is_empty(),
+        "no mark left"
+    );
+}
+
+/// Issue 23: a started mark left by a killed agent becomes exactly one `failed` record at the
+/// next start, with the same execution id; the drives' positions become unknown and the next
+/// plan is refused until `reset-faults`.
+#[tokio::test(start_paused = true)]
+async fn a_mark_left_by_a_killed_agent_is_one_failed_record_and_blocks_the_next_run() {
+    let s = sim::start(Rig::six_axes_commissioned());
+    let calls = Arc::new(AtomicUsize::new(0));
+    let dir = tempfile::tempdir().unwrap();
+    let sp = redres_agent::spool::Spool::open(dir.path()).unwrap();
+    let eid = uuid::Uuid::now_v7();
+    sp.mark_started(JOB_CRASHED, eid, "rig-1", "ab").unwrap();
+    let plan = example_plan(261, 0.005);
+    let svc = FakeService::default();
+    svc.add_job(JOB_1, "rig-1", plan.clone(), &plan_sha256(&plan));
+    let mut cfg = AgentConfig::example();
+    cfg.spool_dir = Some(dir.path().to_string_lossy().into_owned());
+    let mut agent = Agent::new(cfg.clone(), svc, counting_factory(&s, calls.clone())).unwrap();
+    assert_eq!(agent.pending(), 1);
+    let Pass::Handled { record, .. } = agent.run_once().await.unwrap() else {
+        panic!("no job")
+    };
+    let up = agent.service.uploaded();
+    assert_eq!(up[0].0, JOB_CRASHED);
+    assert_eq!(up[0].1.status, Outcome::Failed);
+    assert_eq!(up[0].1.execution_id, Some(eid));
+    assert!(up[0]
+        .1
+        .cause
+        .as_deref()
+        .unwrap()
+        .contains("agent stopped during execution"));
+    // The next plan: refused, every drive's position unknown, nothing written.
+    assert_eq!(record.status, Outcome::Refused, "{:?}", record.cause);
+    let cause = record.cause.unwrap();
+    assert!(
+        cause.contains("node 1 (theta1): where it stopped is unknown")
+            && cause.contains("reset-faults --node 1"),
+        "{cause}"
+    );
+    assert!(
+        agent.service.starts.lock().unwrap().is_empty(),
+        "never started"
+    );
+    // A restart does not post it again.
+    let agent = Agent::new(cfg, FakeService::default(), counting_factory(&s, calls)).unwrap();
+    assert_eq!(agent.pending(), 0);
+    let rig = s.rig.lock().unwrap();
+    assert!(rig.motion_start().is_none());
+    assert!(rig
+        .sdo_log()
+        .iter()
+        .all(|e| e.kind == redres_rig_sim::SdoKind::Read));
+}
+
+/// Issue 23: a drive found in FAULT refuses the plan naming drive and code, with SDO reads
+/// only; `reset_faults` clears it, and then the plan runs.
+#[tokio::test(start_paused = true)]
+async fn a_drive_in_fault_is_refused_until_reset_faults() {
+    let cfg = AgentConfig::example();
+    let m = motion(&cfg);
+    let s = sim::start(Rig::six_axes_commissioned());
+    s.rig
+        .lock()
+        .unwrap()
+        .node_mut(3)
+        .unwrap()
+        .inject_drive_fault(0x2310);
+    let rec = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
+    assert_eq!(rec.status, Outcome::Refused, "{:?}", rec.cause);
+    let cause = rec.cause.clone().unwrap();
+    assert!(
+        cause.contains("node 3 (theta3) is in FAULT")
+            && cause.contains("error code 0x603F = 0x2310")
+            && cause.contains("error history 0x1003 = [0x2310]"),
+        "{cause}"
+    );
+    assert!(s
+        .rig
+        .lock()
+        .unwrap()
+        .sdo_log()
+        .iter()
+        .all(|e| e.kind == redres_rig_sim::SdoKind::Read && e.abort.is_none()));
+    let r = engine::reset_faults(s.agent_port.clone(), &[3])
+        .await
+        .unwrap();
+    assert!(r[0].reset_sent);
+    assert!(!r[0].after.in_fault());
+    assert_eq!(r[0].after.history.len(), 1, "the history is kept");
+    let rec = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
+    assert_eq!(rec.status, Outcome::Succeeded, "{:?}", rec.cause);
 }
