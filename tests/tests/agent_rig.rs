@@ -937,3 +937,443 @@ fn sdo_log_lines(path: &std::path::Path) -> Vec<Value> {
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{l:?}: {e}")))
         .collect()
 }
+
+// --- issue 23: a lab PC that dies mid-motion ---------------------------------------------------
+
+/// The JSON lines of `path` so far (none while it does not exist; a line cut mid-write skipped).
+fn json_lines(path: &std::path::Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
+/// Polls `f` every 20 ms until it gives a value; panics naming `what` after `secs` s.
+async fn wait_for<T>(secs: u64, what: &str, mut f: impl FnMut() -> Option<T>) -> T {
+    let deadline = Instant::now() + Duration::from_secs(secs);
+    loop {
+        if let Some(v) = f() {
+            return v;
+        }
+        assert!(Instant::now() < deadline, "no {what} within {secs} s");
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// The rig's events of `kind` after index `from` of its event log.
+fn rig_events<'a>(ev: &'a [Value], from: usize, kind: &str) -> Vec<&'a Value> {
+    ev.iter().skip(from).filter(|e| e["kind"] == kind).collect()
+}
+
+/// `redres serve` over HTTPS on `data` (the same certificate each time), with a short agent
+/// lease so a started execution whose agent is gone is presumed lost within seconds.
+async fn serve(
+    data: &std::path::Path,
+    ca_file: &std::path::Path,
+    cert: &std::path::Path,
+    key: &std::path::Path,
+) -> (Proc, Api) {
+    let tokens = format!("planner:{PLANNER},approver:{APPROVER},agent:{AGENT},reader:{READER}");
+    let (p, base) = start(
+        "redres",
+        &[
+            "serve",
+            "--bind",
+            "127.0.0.1:0",
+            "--data-dir",
+            data.to_str().unwrap(),
+            "--tls-cert",
+            cert.to_str().unwrap(),
+            "--tls-key",
+            key.to_str().unwrap(),
+        ],
+        &[
+            ("REDRES_TOKENS", &tokens),
+            ("RUST_LOG", "warn"),
+            ("REDRES_AGENT_LEASE_S", &AGENT_LEASE_S.to_string()),
+        ],
+        "listening on ",
+    )
+    .await;
+    let ca = reqwest::Certificate::from_pem(&std::fs::read(ca_file).unwrap()).unwrap();
+    let api = Api {
+        base,
+        http: reqwest::Client::builder()
+            .add_root_certificate(ca)
+            .build()
+            .unwrap(),
+        ca_file: ca_file.to_path_buf(),
+    };
+    (p, api)
+}
+
+/// The agent lease of the crash test's service, s: long enough to lease, fetch, check and
+/// configure on a loaded machine (about 1 s), short enough that the service presumes a dead
+/// agent lost within seconds.
+const AGENT_LEASE_S: u64 = 8;
+
+/// Margin on the documented stop bound for the rig's own "still" threshold (|v| < 0.02 qc/ms
+/// after the fault reaction's ramp reached zero demand) and its event log's 1 ms cycle.
+const STILL_MARGIN_MS: f64 = 50.0;
+
+/// `redres-agent run` (no `--once`: the loop a lab PC runs) with `cfg`, stderr to `name.log`.
+fn spawn_agent(
+    dir: &std::path::Path,
+    name: &str,
+    cfg: &AgentConfig,
+) -> (Child, std::path::PathBuf) {
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, toml::to_string(cfg).unwrap()).unwrap();
+    let log = dir.join(format!("{name}.log"));
+    let child = Command::new(binary("redres-agent"))
+        .args(["run", "--config", path.to_str().unwrap()])
+        .env("RUST_LOG", "info")
+        .env("NO_COLOR", "1")
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(&log).unwrap())
+        .kill_on_drop(true)
+        .spawn()
+        .unwrap();
+    (child, log)
+}
+
+/// Approves `job` again (its last run has a final record): a new run needs a new approval.
+async fn reapprove(api: &Api, job: uuid::Uuid) {
+    let (st, a) = api
+        .call(
+            "POST",
+            &format!("/v1/jobs/{job}/approval"),
+            APPROVER,
+            Some(json!({"rig": RIG})),
+        )
+        .await;
+    assert_eq!(
+        st, 200,
+        "a new approval after a run with a final record: {a}"
+    );
+}
+
+/// Waits until `job` has `n` execution records; returns them.
+async fn wait_records(api: &Api, job: uuid::Uuid, n: usize, what: &str) -> Vec<Execution> {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        let recs = api.executions(job).await;
+        if recs.len() >= n {
+            return recs;
+        }
+        assert!(
+            Instant::now() < deadline,
+            "no {what} within 120 s: {recs:#?}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// The execution id the job's current approval was spent on (`GET /v1/jobs/{id}`).
+async fn started_execution(api: &Api, job: uuid::Uuid) -> Option<redres_api::ExecutionStart> {
+    let (st, v) = api
+        .call("GET", &format!("/v1/jobs/{job}"), READER, None)
+        .await;
+    assert_eq!(st, 200, "{v}");
+    serde_json::from_value::<Job>(v).unwrap().execution
+}
+
+/// Kills the agent with SIGKILL once every drive is in interpolation and one is moving; then
+/// waits for the rig to see the client gone and every drive still. Returns (stop time after
+/// the agent's connection dropped, ms; per node the travel after it, qc; per node the EMCY
+/// codes raised after it).
+async fn kill_mid_motion(
+    agent: &mut Child,
+    events: &std::path::Path,
+    from: usize,
+    spool: &std::path::Path,
+) -> (f64, Vec<(u8, f64)>, Vec<(u8, Vec<String>)>) {
+    wait_for(180, "motion (ipm_start on six drives, one moving)", || {
+        let ev = json_lines(events);
+        let started = rig_events(&ev, from, "ipm_start").len() >= 6;
+        let at = ev
+            .iter()
+            .skip(from)
+            .position(|e| e["kind"] == "ipm_start")
+            .map(|k| k + from)?;
+        (started && !rig_events(&ev, at, "moving").is_empty()).then_some(())
+    })
+    .await;
+    // Mid-motion, with samples in the agent's journal: ten per drive (50 ms of the plan).
+    wait_for(60, "60 samples in the agent's journal", || {
+        let n: usize = std::fs::read_dir(spool.join("started"))
+            .ok()?
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".samples.jsonl"))
+            .map(|e| json_lines(&e.path()).len())
+            .sum();
+        (n >= 60).then_some(())
+    })
+    .await;
+    agent.start_kill().unwrap();
+    agent.wait().await.unwrap();
+    let gone_at = wait_for(30, "client_gone on the rig", || {
+        let ev = json_lines(events);
+        ev.iter()
+            .skip(from)
+            .position(|e| e["kind"] == "client_gone")
+            .map(|k| k + from)
+    })
+    .await;
+    // Every drive still after the agent's connection dropped.
+    let ev = wait_for(30, "all six drives still", || {
+        let ev = json_lines(events);
+        let still: std::collections::BTreeSet<u64> = rig_events(&ev, gone_at, "still")
+            .iter()
+            .filter_map(|e| e["node"].as_u64())
+            .collect();
+        (still.len() == 6).then_some(ev)
+    })
+    .await;
+    let gone = &ev[gone_at];
+    let t_gone = gone["t_ms"].as_f64().unwrap();
+    let mut stop_ms = 0.0f64;
+    let mut travel = Vec::new();
+    let mut emcys = Vec::new();
+    for node in 1..=6u8 {
+        let still = rig_events(&ev, gone_at, "still")
+            .into_iter()
+            .rfind(|e| e["node"] == node as u64)
+            .unwrap();
+        stop_ms = stop_ms.max(still["t_ms"].as_f64().unwrap() - t_gone);
+        let p0 = gone["positions"][node.to_string()].as_f64().unwrap();
+        travel.push((node, (still["position"].as_f64().unwrap() - p0).abs()));
+        emcys.push((
+            node,
+            rig_events(&ev, gone_at, "emcy")
+                .iter()
+                .filter(|e| e["node"] == node as u64)
+                .map(|e| e["code"].as_str().unwrap().to_string())
+                .collect(),
+        ));
+    }
+    (stop_ms, travel, emcys)
+}
+
+/// Issue 23's must-show: SIGKILL of `redres-agent run` mid-motion on the strict rig-sim (which
+/// keeps its drives running without a master): every drive stops by itself within the bound
+/// the agent prints; the restarted agent posts exactly one `failed` record for the interrupted
+/// execution (id = the execution id the service holds, "agent stopped during execution") and
+/// moves nothing (no IPM start, no profile move in the rig's own event log); drives left in
+/// FAULT make it refuse a newly approved run, naming node and code; after `reset-faults` a new
+/// approval runs to `completed`; the same kill with the service killed and restarted while the
+/// agent is down: the service records "agent lost during execution" at its lease expiry, the
+/// restarted agent's record replaces it, still one record for that execution.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn agent_killed_mid_motion_moves_the_rig_at_most_once_and_leaves_one_record() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("data");
+    let (ca_file, cert, key) = lab_ca_and_server_cert(dir.path());
+    let (service, api) = serve(&data, &ca_file, &cert, &key).await;
+    let events = dir.path().join("rig-events.jsonl");
+    let (_rig, rig_addr) = start(
+        "redres-rig-sim",
+        &[
+            "--listen",
+            "127.0.0.1:0",
+            "--commissioned",
+            "--event-log",
+            events.to_str().unwrap(),
+        ],
+        &[("RUST_LOG", "warn")],
+        "listening ",
+    )
+    .await;
+    let spool = dir.path().join("spool");
+    let mut cfg = agent_config(&api, &rig_addr);
+    cfg.spool_dir = Some(spool.to_str().unwrap().to_string());
+    let bound = cfg.crash_bound();
+    let bound_ms = bound.stop_s() * 1e3;
+
+    // --- a. SIGKILL mid-motion; the drives stop by themselves ------------------------------
+    let (job, _sha) = api.approved_two_stage_job().await;
+    let from = json_lines(&events).len();
+    let (mut agent, log) = spawn_agent(dir.path(), "crash", &cfg);
+    let (stop_ms, travel, emcys) = kill_mid_motion(&mut agent, &events, from, &spool).await;
+    eprintln!(
+        "issue 23 a: stop {stop_ms:.1} ms after the agent's connection dropped (bound {bound_ms:.1} ms + \
+         {STILL_MARGIN_MS} ms); travel {travel:?}; EMCY {emcys:?}"
+    );
+    let printed = std::fs::read_to_string(&log).unwrap();
+    assert!(
+        printed.contains("drives stop on their own within"),
+        "the bound is printed at start: {printed}"
+    );
+    assert!(
+        stop_ms <= bound_ms + STILL_MARGIN_MS,
+        "drives still {stop_ms:.1} ms after the crash, bound {bound_ms:.1} ms"
+    );
+    for ((node, d), a) in travel.iter().zip(&bound.axes) {
+        assert!(
+            *d <= a.travel_counts,
+            "node {node}: {d:.0} qc after the crash, bound {:.0} qc",
+            a.travel_counts
+        );
+    }
+    for (node, codes) in &emcys {
+        assert!(
+            codes.iter().any(|c| c == "0xFF0C" || c == "0x8130"),
+            "node {node} stopped by its own supervision (IPM underflow or heartbeat): {codes:?}"
+        );
+    }
+    let started = started_execution(&api, job)
+        .await
+        .expect("the service holds the started execution");
+    assert!(!started.recorded);
+    let (st, _) = api
+        .call("POST", "/v1/agent/lease", AGENT, Some(json!({"rig": RIG})))
+        .await;
+    assert_eq!(st, 204, "a started job is never leased again");
+
+    // --- restart: exactly one failed record, no second motion ------------------------------
+    let restart_at = json_lines(&events).len();
+    let (agent2, _) = spawn_agent(dir.path(), "restart", &cfg);
+    let recs = wait_records(&api, job, 1, "record of the interrupted execution").await;
+    // The agent's account (it may have replaced the service's presumption; one record either
+    // way). Wait until it is the agent's.
+    let recs = {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        let mut recs = recs;
+        while !recs[0].recorded_by.starts_with("agent-") {
+            assert!(Instant::now() < deadline, "{recs:#?}");
+            tokio::time::sleep(Duration::from_millis(100)).await;
+            recs = api.executions(job).await;
+        }
+        recs
+    };
+    assert_eq!(recs.len(), 1, "exactly one record: {recs:#?}");
+    let r = &recs[0];
+    assert_eq!(r.report.status, ExecutionStatus::Failed);
+    assert_eq!(r.id, started.execution_id, "the record names the execution");
+    assert_eq!(r.report.execution_id, Some(started.execution_id));
+    let cause = event(&r.report, "cause");
+    assert!(cause.contains("agent stopped during execution"), "{cause}");
+    assert!(cause.contains(&started.execution_id.to_string()), "{cause}");
+    assert!(
+        r.report.samples.iter().any(|s| !s.t.is_empty()),
+        "the samples it spooled"
+    );
+    drop(agent2);
+    let ev = json_lines(&events);
+    assert!(
+        rig_events(&ev, restart_at, "ipm_start").is_empty(),
+        "no IPM start after the restart"
+    );
+    assert!(
+        rig_events(&ev, restart_at, "profile_move").is_empty(),
+        "no profile move after the restart"
+    );
+    assert!(started_execution(&api, job).await.unwrap().recorded);
+
+    // --- b. drives left in FAULT: a newly approved run is refused --------------------------
+    reapprove(&api, job).await;
+    let b_at = json_lines(&events).len();
+    let (agent3, _) = spawn_agent(dir.path(), "faulted", &cfg);
+    let recs = wait_records(&api, job, 2, "refusal of the faulted rig").await;
+    drop(agent3);
+    let r = &recs[1];
+    assert_eq!(
+        r.report.status,
+        ExecutionStatus::Refused,
+        "{:#?}",
+        r.report.events
+    );
+    let cause = event(&r.report, "cause");
+    assert!(
+        cause.contains("node 1 (theta1) is in FAULT") && cause.contains("reset-faults --node 1"),
+        "{cause}"
+    );
+    assert!(
+        cause.contains("0xFF0C") || cause.contains("0x8130"),
+        "{cause}"
+    );
+    let ev = json_lines(&events);
+    assert!(rig_events(&ev, b_at, "ipm_start").is_empty());
+    assert!(rig_events(&ev, b_at, "profile_move").is_empty());
+
+    // --- c. the operator's reset-faults; a new approval completes --------------------------
+    let cfg_path = dir.path().join("faulted.toml");
+    let nodes: Vec<String> = (1..=6).map(|n| n.to_string()).collect();
+    let mut argv: Vec<&str> = vec!["reset-faults", "--config", cfg_path.to_str().unwrap()];
+    for n in &nodes {
+        argv.extend(["--node", n.as_str()]);
+    }
+    let out = Command::new(binary("redres-agent"))
+        .args(&argv)
+        .env("RUST_LOG", "warn")
+        .output()
+        .await
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "reset-faults: {err}");
+    assert!(err.contains("fault reset sent"), "{err}");
+    reapprove(&api, job).await;
+    let (agent4, _) = spawn_agent(dir.path(), "after-reset", &cfg);
+    let recs = wait_records(&api, job, 3, "run after reset-faults").await;
+    drop(agent4);
+    let r = &recs[2];
+    assert_eq!(
+        r.report.status,
+        ExecutionStatus::Completed,
+        "{:#?}",
+        r.report.events
+    );
+    assert!(
+        r.report.events.iter().any(|e| e.kind == "operator"),
+        "the reset is in the record"
+    );
+
+    // --- d. the same kill, with the service killed and restarted while the agent is down ---
+    reapprove(&api, job).await;
+    let d_at = json_lines(&events).len();
+    let (mut agent5, _) = spawn_agent(dir.path(), "crash2", &cfg);
+    let (stop_ms, travel, _) = kill_mid_motion(&mut agent5, &events, d_at, &spool).await;
+    eprintln!("issue 23 d: stop {stop_ms:.1} ms, travel {travel:?}");
+    assert!(stop_ms <= bound_ms + STILL_MARGIN_MS);
+    let started = started_execution(&api, job).await.expect("started");
+    drop(service);
+    let (_service2, api2) = serve(&data, &ca_file, &cert, &key).await;
+    // The restarted service presumes the agent lost at the started lease's expiry.
+    let recs = wait_records(&api2, job, 4, "the service's 'agent lost' record").await;
+    let r = &recs[3];
+    assert_eq!(r.id, started.execution_id);
+    assert_eq!(r.recorded_by, "service");
+    assert_eq!(r.report.status, ExecutionStatus::Failed);
+    let cause = event(&r.report, "cause");
+    assert!(
+        cause.contains("agent lost during execution") && cause.contains("last contact"),
+        "{cause}"
+    );
+    // The agent comes back (to the restarted service): its record replaces that one.
+    let restart_at = json_lines(&events).len();
+    let mut cfg2 = agent_config(&api2, &rig_addr);
+    cfg2.spool_dir = cfg.spool_dir.clone();
+    let (agent6, _) = spawn_agent(dir.path(), "restart2", &cfg2);
+    let deadline = Instant::now() + Duration::from_secs(60);
+    let recs = loop {
+        let recs = api2.executions(job).await;
+        if recs
+            .iter()
+            .any(|e| e.id == started.execution_id && e.recorded_by.starts_with("agent-"))
+        {
+            break recs;
+        }
+        assert!(Instant::now() < deadline, "{recs:#?}");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    drop(agent6);
+    assert_eq!(recs.len(), 4, "one record per execution: {recs:#?}");
+    let r = &recs[3];
+    assert_eq!(r.id, started.execution_id);
+    assert_eq!(r.report.status, ExecutionStatus::Failed);
+    assert!(event(&r.report, "cause").contains("agent stopped during execution"));
+    let ev = json_lines(&events);
+    assert!(rig_events(&ev, restart_at, "ipm_start").is_empty());
+    assert!(rig_events(&ev, restart_at, "profile_move").is_empty());
+}
