@@ -443,6 +443,7 @@ async fn service_agent_and_rig_sim_execute_refuse_and_fail_over_cannelloni_tcp()
         ca_file,
     };
     let sdo_log = dir.path().join("sdo.jsonl");
+    let rig_events_log = dir.path().join("rig-events.jsonl");
     let (_rig, rig_addr) = start(
         "redres-rig-sim",
         &[
@@ -451,6 +452,8 @@ async fn service_agent_and_rig_sim_execute_refuse_and_fail_over_cannelloni_tcp()
             "--commissioned",
             "--sdo-log",
             sdo_log.to_str().unwrap(),
+            "--event-log",
+            rig_events_log.to_str().unwrap(),
         ],
         &[("RUST_LOG", "warn")],
         "listening ",
@@ -611,8 +614,10 @@ async fn service_agent_and_rig_sim_execute_refuse_and_fail_over_cannelloni_tcp()
         .collect();
     latencies.sort_by(f64::total_cmp);
     // The agent's own numbers, from its report: "node N <input>: max |measured - planned| =
-    // <e> (<qc> qc, ...".
+    // <e> (<qc> qc, ...) on the drive's own clock ...; for comparison <qc> qc over each
+    // sample's latch window on the drives' clock as fitted (started <ms> ms after ...".
     let mut reported = std::collections::BTreeMap::new();
+    let mut reported_window = std::collections::BTreeMap::new();
     let mut agent_start: Option<f64> = None;
     for ev in e.report.events.iter().filter(|ev| ev.kind == "tracking") {
         let m = ev.message.as_deref().unwrap_or("");
@@ -628,6 +633,12 @@ async fn service_agent_and_rig_sim_execute_refuse_and_fail_over_cannelloni_tcp()
             .and_then(|(n, _)| n.parse().ok())
             .unwrap_or_else(|| panic!("no qc figure in {m:?}"));
         reported.insert(input, qc);
+        let window: f64 = m
+            .split_once("for comparison ")
+            .and_then(|(_, r)| r.split_once(" qc over each sample's latch window"))
+            .and_then(|(n, _)| n.parse().ok())
+            .unwrap_or_else(|| panic!("no latch-window figure in {m:?}"));
+        reported_window.insert(input, window);
         let started: f64 = m
             .split_once("(started ")
             .and_then(|(_, r)| r.split_once(" ms after"))
@@ -674,7 +685,7 @@ async fn service_agent_and_rig_sim_execute_refuse_and_fail_over_cannelloni_tcp()
         // cycle, worth tens of qc on a fast carriage; the tolerance check above uses this test's
         // own fit.)
         let mine = tr.worst_in_window(&tg, agent_start) * tr.scale;
-        let agent = reported[&tr.input];
+        let agent = reported_window[&tr.input];
         println!(
             "input {}: agent reports {agent:.1} qc, this test {mine:.1} qc on the agent's clock fit ({:.1} qc on its own)",
             tr.input,
@@ -684,6 +695,22 @@ async fn service_agent_and_rig_sim_execute_refuse_and_fail_over_cannelloni_tcp()
             (agent - mine).abs() <= REPORT_AGREEMENT * mine + REPORT_AGREEMENT_QC,
             "input {}: the agent reports {agent:.1} qc, the independent check {mine:.1} qc",
             tr.input
+        );
+    }
+    // Issue 23: the agent's figure against the drives' own truth, from the rig: the largest
+    // |actual − demand| over every drive cycle of the interpolation (node n drives input n).
+    let ev = json_lines(&rig_events_log);
+    for input in 1..=6u8 {
+        let truth = ev
+            .iter()
+            .find(|e| e["kind"] == "ipm_end" && e["node"] == input as u64)
+            .and_then(|e| e["max_following_qc"].as_f64())
+            .expect("the rig's ground truth");
+        let agent = reported[&input];
+        println!("input {input}: agent reports {agent:.1} qc, the rig's truth {truth:.1} qc");
+        assert!(
+            (agent - truth).abs() <= REPORT_AGREEMENT * truth + REPORT_AGREEMENT_QC,
+            "input {input}: the agent reports {agent:.1} qc, the drive's truth is {truth:.1} qc"
         );
     }
 

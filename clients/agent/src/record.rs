@@ -60,13 +60,24 @@ pub struct DriveRecord {
     /// Measured velocity (velocity actual 0x606C), rad/s or m/s.
     #[serde(default)]
     pub velocity: Vec<f64>,
-    /// Largest distance between a measured position and the plan over the instants the drive
-    /// may have latched it (one drive cycle before its SYNC to its reception), on the drives'
-    /// own plan clock (started `drive_start_delay` after the agent's t = 0), during the plan
-    /// and before any quick stop, rad or m.
+    /// Following error actual 0x20F4 latched with each sample (demand − actual), qc: the
+    /// drive's own tracking error on its own clock.
+    #[serde(default)]
+    pub following_error_counts: Vec<i32>,
+    /// The tracking figure: the largest |following error 0x20F4| the drive reported with its
+    /// samples while it interpolated the plan (statusword bit 12) and before any quick stop,
+    /// rad or m. The drive's demand is the PVT trajectory of the plan on the drive's own
+    /// clock, so this is the drive's truth, whatever the bus or the lab PC's scheduler did to
+    /// the frames' arrival times. (Without 0x20F4 samples: the latch-window figure below.)
     pub max_tracking_error: f64,
     /// The same in qc.
     pub max_tracking_error_counts: f64,
+    /// For comparison: the largest distance between a measured position and the plan over the
+    /// instants the drive may have latched it (one drive cycle before its SYNC to its
+    /// reception), on the drives' plan clock as fitted (`drive_start_delay`), qc. A lower
+    /// bound that widens with late frames and depends on the fit.
+    #[serde(default)]
+    pub max_tracking_error_window_counts: f64,
     /// Largest |measured − planned(SYNC time)|, qc, on the agent's clock: also counts how
     /// late samples were latched and how late the drives started.
     #[serde(default)]
@@ -198,12 +209,13 @@ impl ExecutionRecord {
                     t_end,
                     "tracking",
                     format!(
-                        "node {} {}: max |measured - planned| = {:.3e} ({:.1} qc, tolerance {} qc) over each sample's latch window on the drives' clock (started {:.2} ms after t = 0); {:.1} qc at the SYNC times on the agent's clock",
+                        "node {} {}: max |measured - planned| = {:.3e} ({:.1} qc, tolerance {} qc) on the drive's own clock (its following error 0x20F4, latched with each sample); for comparison {:.1} qc over each sample's latch window on the drives' clock as fitted (started {:.2} ms after t = 0) and {:.1} qc at the SYNC times on the agent's clock",
                         d.node,
                         d.input,
                         d.max_tracking_error,
                         d.max_tracking_error_counts,
                         d.tracking_tolerance_counts,
+                        d.max_tracking_error_window_counts,
                         d.drive_start_delay.unwrap_or(0.0) * 1e3,
                         d.max_tracking_error_at_sync_counts
                     ),

@@ -70,6 +70,7 @@
 //! | 0x6040:00 | controlword (RPDO2, group COB-ID) | UNSIGNED16 | rww | RPDO | EDS \[6040\], \[1600sub1\] default 0x60400010; CiA 402 |
 //! | 0x6041:00 | statusword (TPDO1) | UNSIGNED16 | RO | TPDO | EDS \[6041\]; XDC (TxPDO 1 default 0x60410010) |
 //! | 0x6064:00 | position actual value, qc (TPDO1) | INTEGER32 | RO | TPDO | EDS \[6064\]; XDC (TxPDO 1 default 0x60640020) |
+//! | 0x20F4:00 | following error actual value, qc (TPDO1): position demand − actual, latched with the position, on the drive's own clock | INTEGER16 | RO | Yes | EDS \[20F4\] (`PDOMapping=1`, as the rig-sim's object dictionary transcribes it) |
 //! | 0x6078:00 | current actual value, mA (TPDO2) | INTEGER16 | RO | TPDO | EDS \[6078\]; XDC (`PDOmapping="TPDO"`) |
 //! | 0x20C4:01 | interpolation buffer status (TPDO2) | UNSIGNED16 | RO | Yes | AN §3.6.4 p. 12, Table 12; EDS \[20C4sub1\] |
 //! | 0x606C:00 | velocity actual value, rpm (TPDO2) | INTEGER32 | RO | TPDO | EDS \[606C\]; XDC (`PDOmapping="TPDO"`, TxPDO 1 default 0x606C0020) |
@@ -158,6 +159,8 @@ pub mod obj {
     pub const POSITION_DEMAND: u16 = 0x6062;
     /// Position actual value (i32 qc).
     pub const POSITION_ACTUAL: u16 = 0x6064;
+    /// Following error actual value (i16 qc): the drive's own position demand minus actual.
+    pub const FOLLOWING_ERROR_ACTUAL: u16 = 0x20F4;
     /// Following error window (u32 qc).
     pub const FOLLOWING_ERROR_WINDOW: u16 = 0x6065;
     /// Velocity actual value (i32 rpm).

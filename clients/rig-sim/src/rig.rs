@@ -195,6 +195,8 @@ impl Rig {
 
     /// Writes the rig's own events to `sink`, one JSON object per line with `t_ms` (bus time
     /// since the rig was created) and `kind`: `ipm_start` (a drive entered interpolation),
+    /// `ipm_end` (it left interpolation; `max_following_qc`, the largest |actual − demand|
+    /// over its drive cycles: the ground truth of its tracking on its own clock),
     /// `profile_move` (a profile-position set-point was taken), `emcy` (with `code`),
     /// `state` (CiA 402 state change, `from`/`to`), `moving`/`still` (|velocity| above 0.2 or
     /// below 0.02 qc/ms, with `position`), `client_connected`/`client_gone` (cannelloni).
@@ -225,8 +227,11 @@ impl Rig {
             self.watch = vec![Watch::default(); self.nodes.len()];
         }
         let mut evs = Vec::new();
-        for (n, w) in self.nodes.iter().zip(self.watch.iter_mut()) {
+        for (n, w) in self.nodes.iter_mut().zip(self.watch.iter_mut()) {
             let node = n.id();
+            if n.drive.ip_active() && !w.ip_active {
+                n.drive.reset_ipm_following_max();
+            }
             let d = &n.drive;
             let st = d.cia.state();
             if w.state != Some(st) {
@@ -238,6 +243,11 @@ impl Rig {
             }
             if d.ip_active() && !w.ip_active {
                 evs.push(serde_json::json!({"node": node, "kind": "ipm_start"}));
+            }
+            if !d.ip_active() && w.ip_active {
+                // Ground truth for the agent's tracking figure: on the drive's own clock.
+                evs.push(serde_json::json!({"node": node, "kind": "ipm_end",
+                    "max_following_qc": d.ipm_following_max()}));
             }
             w.ip_active = d.ip_active();
             let sp = d.setpoint_acknowledged();

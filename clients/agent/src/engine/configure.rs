@@ -27,7 +27,9 @@ fn pdo(kind: PdoKind, number: u8, cob_id: u16, ttype: u8, entries: Vec<PdoEntry>
 /// read by SDO before the start, and watched through the 0x20C4:01 warning bits while running).
 /// - RPDO1 (0x200+node, async 255): 0x20C1:00 PVT record (64 bits).
 /// - RPDO2 (group COB-ID, async 255): 0x6040:00 controlword (16).
-/// - TPDO1 (0x180+node, every SYNC): 0x6041:00 statusword (16), 0x6064:00 position actual (32).
+/// - TPDO1 (0x180+node, every SYNC): 0x6041:00 statusword (16), 0x6064:00 position actual (32),
+///   0x20F4:00 following error actual (16): the drive's own tracking error, latched with the
+///   position (issue 23: the record's tracking figure is the drive's, not a clock fit).
 /// - TPDO2 (0x280+node, every SYNC): 0x6078:00 current actual (16, mA), 0x20C4:01 IPM buffer
 ///   status (16), 0x606C:00 velocity actual (32, rpm).
 pub fn pdo_layout(node: u8, group_cob_id: u16) -> Vec<PdoConfig> {
@@ -55,6 +57,7 @@ pub fn pdo_layout(node: u8, group_cob_id: u16) -> Vec<PdoConfig> {
             vec![
                 PdoEntry::new(obj::STATUSWORD, 0, 16),
                 PdoEntry::new(obj::POSITION_ACTUAL, 0, 32),
+                PdoEntry::new(obj::FOLLOWING_ERROR_ACTUAL, 0, 16),
             ],
         ),
         pdo(

@@ -105,6 +105,8 @@ struct Live {
     axis: usize,
     statusword: Option<u16>,
     position: Option<i32>,
+    /// Following error actual 0x20F4 latched with `position`, qc.
+    following: Option<i16>,
     velocity_rpm: Option<i32>,
     current_ma: i16,
     ipm_status: u16,

@@ -61,6 +61,7 @@ impl Exec<'_> {
                 let d = f.data();
                 l.statusword = Some(u16::from_le_bytes([d[0], d[1]]));
                 l.position = Some(i32::from_le_bytes([d[2], d[3], d[4], d[5]]));
+                l.following = (d.len() >= 8).then(|| i16::from_le_bytes([d[6], d[7]]));
                 l.tpdo_seen = true;
                 l.fresh = true;
             }
@@ -83,6 +84,9 @@ impl Exec<'_> {
                     l.rec.received.push(super::signed_secs(r.at, ms));
                     l.rec.position.push(q);
                     l.rec.position_counts.push(pos);
+                    if let Some(fe) = l.following {
+                        l.rec.following_error_counts.push(fe as i32);
+                    }
                     l.rec.velocity.push(v as f64 / per_unit);
                     l.rec.current.push(l.current_ma as f64 / 1000.0);
                     let active = l

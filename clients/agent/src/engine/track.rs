@@ -130,8 +130,21 @@ impl Exec<'_> {
                 let a = &self.cfg.axes[l.axis];
                 let scale = crate::motion::turns_per_unit(a) * a.counts_per_rev;
                 l.rec.drive_start_delay = Some(*d);
-                l.rec.max_tracking_error = *w;
-                l.rec.max_tracking_error_counts = w * scale;
+                l.rec.max_tracking_error_window_counts = w * scale;
+                // The drive's own figure: |0x20F4| while it interpolated, before a quick stop.
+                let r = &l.rec;
+                let n = r.following_error_counts.len();
+                let own = (n == r.t.len()).then(|| {
+                    (0..n)
+                        .filter(|&k| {
+                            l.ip_active.get(k).copied().unwrap_or(false) && r.t[k] <= until
+                        })
+                        .map(|k| r.following_error_counts[k].unsigned_abs() as f64)
+                        .fold(0.0f64, f64::max)
+                });
+                let counts = own.unwrap_or(w * scale);
+                l.rec.max_tracking_error_counts = counts;
+                l.rec.max_tracking_error = counts / scale;
                 l.rec.tracking_tolerance_counts = a.tracking_tolerance();
                 // For comparison: against the agent's clock at the SYNC time alone.
                 let mut at_sync = 0.0f64;
@@ -143,11 +156,11 @@ impl Exec<'_> {
                     }
                 }
                 l.rec.max_tracking_error_at_sync_counts = at_sync;
-                if w * scale > a.tracking_tolerance() {
+                if counts > a.tracking_tolerance() {
                     beyond.push(format!(
                         "{} {:.1} qc > {} qc",
                         a.input.name(),
-                        w * scale,
+                        counts,
                         a.tracking_tolerance()
                     ));
                 }

@@ -166,6 +166,9 @@ impl DriveState {
                     let inside = self.window_inside(self.ppm_target_or_demand());
                     self.ppm.track_window(inside);
                     let fe = (self.motor.position() - self.demand.0).abs();
+                    if self.ipm.active {
+                        self.ipm_following_max = self.ipm_following_max.max(fe);
+                    }
                     if fe > self.val(0x6065, 0) as f64 {
                         self.raise(ecode::FOLLOWING_ERROR);
                     }

@@ -104,6 +104,10 @@ pub struct DriveState {
     sdo_log: Vec<SdoLogEntry>,
     /// Bus time of the frame being handled (for the SDO log).
     now: Option<Instant>,
+    /// Largest |position actual − position demand| over the drive cycles of the current
+    /// interpolation, qc: the ground truth of how well the drive tracked its PVT trajectory
+    /// (the plan, on the drive's own clock).
+    ipm_following_max: f64,
 }
 
 impl DriveState {
@@ -127,6 +131,7 @@ impl DriveState {
             hb_changed: true,
             sdo_log: Vec::new(),
             now: None,
+            ipm_following_max: 0.0,
         };
         s.load_stored();
         s
@@ -187,6 +192,17 @@ impl DriveState {
     /// PPM): a profile move was taken.
     pub fn setpoint_acknowledged(&self) -> bool {
         self.mode() == 1 && self.ppm.ack
+    }
+
+    /// The ground truth of the current (or last) interpolation's tracking: largest |actual −
+    /// demand| over its drive cycles, qc.
+    pub fn ipm_following_max(&self) -> f64 {
+        self.ipm_following_max
+    }
+
+    /// Starts a new [`DriveState::ipm_following_max`].
+    pub fn reset_ipm_following_max(&mut self) {
+        self.ipm_following_max = 0.0;
     }
 
     /// The position demand value, qc.
