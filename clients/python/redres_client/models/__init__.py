@@ -17,6 +17,7 @@ from .execution import Execution
 from .execution_event import ExecutionEvent
 from .execution_list import ExecutionList
 from .execution_report import ExecutionReport
+from .execution_start import ExecutionStart
 from .execution_status import ExecutionStatus
 from .grid_design import GridDesign
 from .health import Health
@@ -41,6 +42,7 @@ from .settings import Settings
 from .solver_report import SolverReport
 from .solver_status import SolverStatus
 from .stage_report import StageReport
+from .start_request import StartRequest
 from .strategy import Strategy
 from .study import Study
 from .study_accepted import StudyAccepted
@@ -82,6 +84,7 @@ __all__ = (
     "ExecutionEvent",
     "ExecutionList",
     "ExecutionReport",
+    "ExecutionStart",
     "ExecutionStatus",
     "GridDesign",
     "Health",
@@ -106,6 +109,7 @@ __all__ = (
     "SolverReport",
     "SolverStatus",
     "StageReport",
+    "StartRequest",
     "Strategy",
     "Study",
     "StudyAccepted",

@@ -2,13 +2,14 @@ from __future__ import annotations
 
 import datetime
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any, Self, TypeVar
+from typing import TYPE_CHECKING, Any, Self, TypeVar, cast
 from uuid import UUID
 
 from attrs import define as _attrs_define
 from attrs import field as _attrs_field
 
 from ..models.execution_status import ExecutionStatus
+from ..types import UNSET, Unset
 
 if TYPE_CHECKING:
     from ..models.drive_samples import DriveSamples
@@ -36,6 +37,7 @@ class Execution:
             status (ExecutionStatus): How an execution on the rig ended (or how far it got).
             events (list[ExecutionEvent]): Events in time order.
             samples (list[DriveSamples]): Measured samples per drive.
+            execution_id (None | Unset | UUID): The execution this record closes (equal to `id`), when it was started.
     """
 
     id: UUID
@@ -47,6 +49,7 @@ class Execution:
     status: ExecutionStatus
     events: list[ExecutionEvent]
     samples: list[DriveSamples]
+    execution_id: None | Unset | UUID = UNSET
     additional_properties: dict[str, Any] = _attrs_field(init=False, factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -74,6 +77,14 @@ class Execution:
             samples_item = samples_item_data.to_dict()
             samples.append(samples_item)
 
+        execution_id: None | str | Unset
+        if isinstance(self.execution_id, Unset):
+            execution_id = UNSET
+        elif isinstance(self.execution_id, UUID):
+            execution_id = str(self.execution_id)
+        else:
+            execution_id = self.execution_id
+
         field_dict: dict[str, Any] = {}
         field_dict.update(self.additional_properties)
         field_dict.update(
@@ -89,6 +100,8 @@ class Execution:
                 "samples": samples,
             }
         )
+        if execution_id is not UNSET:
+            field_dict["execution_id"] = execution_id
 
         return field_dict
 
@@ -126,6 +139,23 @@ class Execution:
 
             samples.append(samples_item)
 
+        def _parse_execution_id(data: object) -> None | Unset | UUID:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            try:
+                if not isinstance(data, str):
+                    raise TypeError()
+                execution_id_type_0 = UUID(data)
+
+                return execution_id_type_0
+            except (TypeError, ValueError, AttributeError, KeyError):
+                pass
+            return cast(None | Unset | UUID, data)
+
+        execution_id = _parse_execution_id(d.pop("execution_id", UNSET))
+
         execution = cls(
             id=id,
             job_id=job_id,
@@ -136,6 +166,7 @@ class Execution:
             status=status,
             events=events,
             samples=samples,
+            execution_id=execution_id,
         )
 
         execution.additional_properties = d

@@ -1,7 +1,8 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any, Self, TypeVar
+from typing import TYPE_CHECKING, Any, Self, TypeVar, cast
+from uuid import UUID
 
 from attrs import define as _attrs_define
 
@@ -31,6 +32,11 @@ class ExecutionReport:
         status (ExecutionStatus): How an execution on the rig ended (or how far it got).
         events (list[ExecutionEvent] | Unset): Events in time order.
         samples (list[DriveSamples] | Unset): Measured samples per drive.
+        execution_id (None | Unset | UUID): The execution this record closes (the id given to `POST
+            /v1/jobs/{id}/start`); it
+            becomes the record's `id`. One record per execution id: a record posted again with the
+            same id is answered with the stored one, and an agent's record replaces the one the
+            service wrote when it presumed the agent lost. Absent for a refusal before any start.
     """
 
     rig: str
@@ -38,6 +44,7 @@ class ExecutionReport:
     status: ExecutionStatus
     events: list[ExecutionEvent] | Unset = UNSET
     samples: list[DriveSamples] | Unset = UNSET
+    execution_id: None | Unset | UUID = UNSET
 
     def to_dict(self) -> dict[str, Any]:
         rig = self.rig
@@ -60,6 +67,14 @@ class ExecutionReport:
                 samples_item = samples_item_data.to_dict()
                 samples.append(samples_item)
 
+        execution_id: None | str | Unset
+        if isinstance(self.execution_id, Unset):
+            execution_id = UNSET
+        elif isinstance(self.execution_id, UUID):
+            execution_id = str(self.execution_id)
+        else:
+            execution_id = self.execution_id
+
         field_dict: dict[str, Any] = {}
 
         field_dict.update(
@@ -73,6 +88,8 @@ class ExecutionReport:
             field_dict["events"] = events
         if samples is not UNSET:
             field_dict["samples"] = samples
+        if execution_id is not UNSET:
+            field_dict["execution_id"] = execution_id
 
         return field_dict
 
@@ -106,12 +123,30 @@ class ExecutionReport:
 
                 samples.append(samples_item)
 
+        def _parse_execution_id(data: object) -> None | Unset | UUID:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            try:
+                if not isinstance(data, str):
+                    raise TypeError()
+                execution_id_type_0 = UUID(data)
+
+                return execution_id_type_0
+            except (TypeError, ValueError, AttributeError, KeyError):
+                pass
+            return cast(None | Unset | UUID, data)
+
+        execution_id = _parse_execution_id(d.pop("execution_id", UNSET))
+
         execution_report = cls(
             rig=rig,
             plan_sha256=plan_sha256,
             status=status,
             events=events,
             samples=samples,
+            execution_id=execution_id,
         )
 
         return execution_report

@@ -14,6 +14,7 @@ from ..types import UNSET, Unset
 
 if TYPE_CHECKING:
     from ..models.approval import Approval
+    from ..models.execution_start import ExecutionStart
     from ..models.job_error import JobError
 
 
@@ -52,6 +53,7 @@ class Job:
         study_id (None | Unset | UUID): The study this job is a child of (`GET /v1/studies/{id}`); absent for a job
             submitted
             on its own.
+        execution (ExecutionStart | None | Unset):
     """
 
     id: UUID
@@ -67,10 +69,12 @@ class Job:
     approval: Approval | None | Unset = UNSET
     attempts: int | Unset = UNSET
     study_id: None | Unset | UUID = UNSET
+    execution: ExecutionStart | None | Unset = UNSET
     additional_properties: dict[str, Any] = _attrs_field(init=False, factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         from ..models.approval import Approval
+        from ..models.execution_start import ExecutionStart
         from ..models.job_error import JobError
 
         id = str(self.id)
@@ -137,6 +141,14 @@ class Job:
         else:
             study_id = self.study_id
 
+        execution: dict[str, Any] | None | Unset
+        if isinstance(self.execution, Unset):
+            execution = UNSET
+        elif isinstance(self.execution, ExecutionStart):
+            execution = self.execution.to_dict()
+        else:
+            execution = self.execution
+
         field_dict: dict[str, Any] = {}
         field_dict.update(self.additional_properties)
         field_dict.update(
@@ -164,12 +176,15 @@ class Job:
             field_dict["attempts"] = attempts
         if study_id is not UNSET:
             field_dict["study_id"] = study_id
+        if execution is not UNSET:
+            field_dict["execution"] = execution
 
         return field_dict
 
     @classmethod
     def from_dict(cls, src_dict: Mapping[str, Any]) -> Self:
         from ..models.approval import Approval
+        from ..models.execution_start import ExecutionStart
         from ..models.job_error import JobError
 
         d = dict(src_dict)
@@ -288,6 +303,23 @@ class Job:
 
         study_id = _parse_study_id(d.pop("study_id", UNSET))
 
+        def _parse_execution(data: object) -> ExecutionStart | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            try:
+                if not isinstance(data, dict):
+                    raise TypeError()
+                execution_type_1 = ExecutionStart.from_dict(data)
+
+                return execution_type_1
+            except (TypeError, ValueError, AttributeError, KeyError):
+                pass
+            return cast(ExecutionStart | None | Unset, data)
+
+        execution = _parse_execution(d.pop("execution", UNSET))
+
         job = cls(
             id=id,
             status=status,
@@ -302,6 +334,7 @@ class Job:
             approval=approval,
             attempts=attempts,
             study_id=study_id,
+            execution=execution,
         )
 
         job.additional_properties = d

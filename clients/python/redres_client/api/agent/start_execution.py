@@ -1,0 +1,241 @@
+from http import HTTPStatus
+from typing import Any
+from urllib.parse import quote
+
+import httpx
+
+from ... import errors
+from ...client import AuthenticatedClient, Client
+from ...models.execution_start import ExecutionStart
+from ...models.problem import Problem
+from ...models.start_request import StartRequest
+from ...types import Response
+
+
+def _get_kwargs(
+    id: str,
+    *,
+    body: StartRequest,
+) -> dict[str, Any]:
+    headers: dict[str, Any] = {}
+
+    _kwargs: dict[str, Any] = {
+        "method": "post",
+        "url": "/v1/jobs/{id}/start".format(
+            id=quote(str(id), safe=""),
+        ),
+    }
+
+    _kwargs["json"] = body.to_dict()
+
+    headers["Content-Type"] = "application/json"
+
+    _kwargs["headers"] = headers
+    return _kwargs
+
+
+def _parse_response(
+    *, client: AuthenticatedClient | Client, response: httpx.Response
+) -> ExecutionStart | Problem | None:
+    if response.status_code == 200:
+        response_200 = ExecutionStart.from_dict(response.json())
+
+        return response_200
+
+    if response.status_code == 400:
+        response_400 = Problem.from_dict(response.json())
+
+        return response_400
+
+    if response.status_code == 401:
+        response_401 = Problem.from_dict(response.json())
+
+        return response_401
+
+    if response.status_code == 403:
+        response_403 = Problem.from_dict(response.json())
+
+        return response_403
+
+    if response.status_code == 404:
+        response_404 = Problem.from_dict(response.json())
+
+        return response_404
+
+    if response.status_code == 409:
+        response_409 = Problem.from_dict(response.json())
+
+        return response_409
+
+    if response.status_code == 415:
+        response_415 = Problem.from_dict(response.json())
+
+        return response_415
+
+    if response.status_code == 422:
+        response_422 = Problem.from_dict(response.json())
+
+        return response_422
+
+    if response.status_code == 503:
+        response_503 = Problem.from_dict(response.json())
+
+        return response_503
+
+    if client.raise_on_unexpected_status:
+        raise errors.UnexpectedStatus(response.status_code, response.content)
+    else:
+        return None
+
+
+def _build_response(
+    *, client: AuthenticatedClient | Client, response: httpx.Response
+) -> Response[ExecutionStart | Problem]:
+    return Response(
+        status_code=HTTPStatus(response.status_code),
+        content=response.content,
+        headers=response.headers,
+        parsed=_parse_response(client=client, response=response),
+    )
+
+
+def sync_detailed(
+    id: str,
+    *,
+    client: AuthenticatedClient,
+    body: StartRequest,
+) -> Response[ExecutionStart | Problem]:
+    """Start the execution of a leased job, before the first motion frame: the approval is spent.
+
+    Args:
+        id (str):
+        body (StartRequest): `POST /v1/jobs/{id}/start` `{rig, plan_sha256, execution_id}`: the
+            agent tells the service,
+            before its first motion frame, that it starts executing the job it leased. The approval is
+            spent: the job is never leased again. The execution's record (from the agent, or from the
+            service when the started lease expires without one) carries the same `execution_id`.
+            Example: {'execution_id': '01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12', 'plan_sha256':
+            '9f2c0e1d6b0c4f4e8a0d2b7d1c9e3f5a6b7c8d9e0f1a2b3c4d5e6f708192a3b4', 'rig': 'rig-1'}.
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        Response[ExecutionStart | Problem]
+    """
+
+    kwargs = _get_kwargs(
+        id=id,
+        body=body,
+    )
+
+    response = client.get_httpx_client().request(
+        **kwargs,
+    )
+
+    return _build_response(client=client, response=response)
+
+
+def sync(
+    id: str,
+    *,
+    client: AuthenticatedClient,
+    body: StartRequest,
+) -> ExecutionStart | Problem | None:
+    """Start the execution of a leased job, before the first motion frame: the approval is spent.
+
+    Args:
+        id (str):
+        body (StartRequest): `POST /v1/jobs/{id}/start` `{rig, plan_sha256, execution_id}`: the
+            agent tells the service,
+            before its first motion frame, that it starts executing the job it leased. The approval is
+            spent: the job is never leased again. The execution's record (from the agent, or from the
+            service when the started lease expires without one) carries the same `execution_id`.
+            Example: {'execution_id': '01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12', 'plan_sha256':
+            '9f2c0e1d6b0c4f4e8a0d2b7d1c9e3f5a6b7c8d9e0f1a2b3c4d5e6f708192a3b4', 'rig': 'rig-1'}.
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        ExecutionStart | Problem
+    """
+
+    return sync_detailed(
+        id=id,
+        client=client,
+        body=body,
+    ).parsed
+
+
+async def asyncio_detailed(
+    id: str,
+    *,
+    client: AuthenticatedClient,
+    body: StartRequest,
+) -> Response[ExecutionStart | Problem]:
+    """Start the execution of a leased job, before the first motion frame: the approval is spent.
+
+    Args:
+        id (str):
+        body (StartRequest): `POST /v1/jobs/{id}/start` `{rig, plan_sha256, execution_id}`: the
+            agent tells the service,
+            before its first motion frame, that it starts executing the job it leased. The approval is
+            spent: the job is never leased again. The execution's record (from the agent, or from the
+            service when the started lease expires without one) carries the same `execution_id`.
+            Example: {'execution_id': '01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12', 'plan_sha256':
+            '9f2c0e1d6b0c4f4e8a0d2b7d1c9e3f5a6b7c8d9e0f1a2b3c4d5e6f708192a3b4', 'rig': 'rig-1'}.
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        Response[ExecutionStart | Problem]
+    """
+
+    kwargs = _get_kwargs(
+        id=id,
+        body=body,
+    )
+
+    response = await client.get_async_httpx_client().request(**kwargs)
+
+    return _build_response(client=client, response=response)
+
+
+async def asyncio(
+    id: str,
+    *,
+    client: AuthenticatedClient,
+    body: StartRequest,
+) -> ExecutionStart | Problem | None:
+    """Start the execution of a leased job, before the first motion frame: the approval is spent.
+
+    Args:
+        id (str):
+        body (StartRequest): `POST /v1/jobs/{id}/start` `{rig, plan_sha256, execution_id}`: the
+            agent tells the service,
+            before its first motion frame, that it starts executing the job it leased. The approval is
+            spent: the job is never leased again. The execution's record (from the agent, or from the
+            service when the started lease expires without one) carries the same `execution_id`.
+            Example: {'execution_id': '01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12', 'plan_sha256':
+            '9f2c0e1d6b0c4f4e8a0d2b7d1c9e3f5a6b7c8d9e0f1a2b3c4d5e6f708192a3b4', 'rig': 'rig-1'}.
+
+    Raises:
+        errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
+        httpx.TimeoutException: If the request takes longer than Client.timeout.
+
+    Returns:
+        ExecutionStart | Problem
+    """
+
+    return (
+        await asyncio_detailed(
+            id=id,
+            client=client,
+            body=body,
+        )
+    ).parsed
