@@ -110,3 +110,65 @@ async fn reset_communication_restores_pdos_and_reset_node_keeps_the_stored_encod
     assert_eq!(s.m.read_i32(1, 0x6081, 0).await.unwrap(), 1000);
     assert_eq!(s.m.read_i32(1, 0x2210, 1).await.unwrap(), 1024);
 }
+
+/// CiA 301 §7.2.8.3.2.2 (heartbeat consumer 0x1016) and the EPOS2 error table: a master whose
+/// heartbeat stops while the power stage is on raises EMCY 0x8130 ("life guard error or
+/// heartbeat error") and the drive goes to FAULT by itself, its error code (0x603F, CiA 402)
+/// and error history (0x1003, CiA 301 §7.5.2.3) telling why. A fault reset (controlword bit 7)
+/// clears the fault and 0x603F but keeps the history; writing 0 to 0x1003:00 deletes it and any
+/// other value is refused (0x06090030). Issue 23: what a restarted agent finds after a crash.
+#[tokio::test(start_paused = true)]
+async fn cia301_a_lost_master_heartbeat_faults_the_drive_with_emcy_0x8130_and_its_history() {
+    let mut s = start_commissioned();
+    wait(2).await;
+    // Consume node 127's heartbeat with a 100 ms consumer time.
+    let hb = (127u32 << 16) | 100;
+    s.m.sdo_write(1, 0x1016, 1, &hb.to_le_bytes())
+        .await
+        .unwrap();
+    let beat = redres_canopen::heartbeat::frame(127, redres_canopen::nmt::NmtState::Operational);
+    super::enable(&s.m, 1, 1).await;
+    for _ in 0..10 {
+        s.m.send(beat).await.unwrap();
+        wait(20).await;
+    }
+    assert_eq!(
+        super::statusword(&s.m, 1).await & 0x0008,
+        0,
+        "no fault while it beats"
+    );
+    // The master dies: no more heartbeats.
+    let died = tokio::time::Instant::now();
+    let at = loop {
+        let r = s.ev.recv().await.unwrap();
+        if let Ok(Some(e)) = redres_canopen::emcy::parse(&r.frame) {
+            if e.code == 0x8130 {
+                break r.at;
+            }
+        }
+    };
+    let after = at - died;
+    assert!(
+        after <= Duration::from_millis(100),
+        "EMCY 0x8130 {after:?} after the last heartbeat"
+    );
+    assert_ne!(super::statusword(&s.m, 1).await & 0x0008, 0, "in FAULT");
+    assert_eq!(s.m.read_u16(1, 0x603F, 0).await.unwrap(), 0x8130);
+    assert_eq!(s.m.sdo_read(1, 0x1003, 0).await.unwrap(), vec![1]);
+    assert_eq!(
+        s.m.sdo_read(1, 0x1003, 1).await.unwrap(),
+        0x8130u32.to_le_bytes().to_vec()
+    );
+    super::controlword(&s.m, 1, 0x0080).await;
+    assert_eq!(super::statusword(&s.m, 1).await & 0x0008, 0, "reset");
+    assert_eq!(s.m.read_u16(1, 0x603F, 0).await.unwrap(), 0);
+    assert_eq!(
+        s.m.sdo_read(1, 0x1003, 0).await.unwrap(),
+        vec![1],
+        "history kept"
+    );
+    let e = s.m.sdo_write(1, 0x1003, 0, &[1]).await.unwrap_err();
+    assert_eq!(super::code(e), 0x0609_0030);
+    s.m.sdo_write(1, 0x1003, 0, &[0]).await.unwrap();
+    assert_eq!(s.m.sdo_read(1, 0x1003, 0).await.unwrap(), vec![0]);
+}
