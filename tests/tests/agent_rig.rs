@@ -1127,15 +1127,16 @@ async fn kill_mid_motion(
         (started && !rig_events(&ev, at, "moving").is_empty()).then_some(())
     })
     .await;
-    // Mid-motion, with samples in the agent's journal: ten per drive (50 ms of the plan).
-    wait_for(60, "60 samples in the agent's journal", || {
+    // Mid-motion, about 0.3 s into the plan as in the issue: sixty samples per drive (300 ms
+    // at 5 ms) in the agent's journal.
+    wait_for(60, "360 samples in the agent's journal", || {
         let n: usize = std::fs::read_dir(spool.join("started"))
             .ok()?
             .filter_map(|e| e.ok())
             .filter(|e| e.file_name().to_string_lossy().ends_with(".samples.jsonl"))
             .map(|e| json_lines(&e.path()).len())
             .sum();
-        (n >= 60).then_some(())
+        (n >= 360).then_some(())
     })
     .await;
     agent.start_kill().unwrap();
