@@ -49,6 +49,14 @@ fn protected(id: &str) -> Vec<(&'static str, String, &'static str, Option<Value>
         ),
         (
             "POST",
+            format!("/v1/jobs/{id}/start"),
+            "agent",
+            Some(
+                json!({"rig": "rig-1", "plan_sha256": "00", "execution_id": "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12"}),
+            ),
+        ),
+        (
+            "POST",
             format!("/v1/jobs/{id}/executions"),
             "agent",
             Some(json!({"rig": "rig-1", "plan_sha256": "00", "status": "completed"})),
@@ -1010,4 +1018,175 @@ async fn cancel_stops_a_running_solve() {
         .await
         .json();
     assert_eq!(j["status"], "cancelled");
+}
+
+/// Issue 23 over HTTP: a started execution spends the approval (never leased again); the start
+/// is idempotent for the same id, refused for another; a record must name the started
+/// execution, becomes the record with that id, and a retry answers 200 with it; the started
+/// lease expiring without a record makes the service's "agent lost" record, which the agent's
+/// own record then replaces; a new approval is possible once the run has its record.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_started_execution_spends_the_approval_and_has_one_record() {
+    let mut cfg = config(0);
+    cfg.agent_lease_s = 0.3;
+    let st = state_with(cfg).await;
+    let (id, sha) = fake_finished_job(&st.store, true).await;
+    let app = app(st);
+    let approve = |app: axum::Router| async move {
+        call(
+            &app,
+            "POST",
+            &format!("/v1/jobs/{id}/approval"),
+            Some(APPROVER),
+            Some(&json!({"rig": "rig-1"})),
+        )
+        .await
+    };
+    assert_eq!(approve(app.clone()).await.status, StatusCode::OK);
+    let lease = |app: axum::Router| async move {
+        call(
+            &app,
+            "POST",
+            "/v1/agent/lease",
+            Some(AGENT),
+            Some(&json!({"rig": "rig-1"})),
+        )
+        .await
+        .status
+    };
+    let start = |app: axum::Router, eid: &'static str| {
+        let sha = sha.clone();
+        async move {
+            call(
+                &app,
+                "POST",
+                &format!("/v1/jobs/{id}/start"),
+                Some(AGENT),
+                Some(&json!({"rig": "rig-1", "plan_sha256": sha, "execution_id": eid})),
+            )
+            .await
+        }
+    };
+    const E1: &str = "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12";
+    const E2: &str = "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a13";
+    // Not leased: refused; bad body: 422 naming the field.
+    start(app.clone(), E1).await.problem(409, "conflict");
+    call(
+        &app,
+        "POST",
+        &format!("/v1/jobs/{id}/start"),
+        Some(AGENT),
+        Some(&json!({"rig": "rig-1", "plan_sha256": sha, "execution_id": "nope"})),
+    )
+    .await
+    .problem(422, "invalid_field");
+    assert_eq!(lease(app.clone()).await, StatusCode::OK);
+    let r = start(app.clone(), E1).await;
+    assert_eq!(
+        r.status,
+        StatusCode::OK,
+        "{}",
+        String::from_utf8_lossy(&r.body)
+    );
+    assert_eq!(r.json()["execution_id"], E1);
+    assert_eq!(
+        start(app.clone(), E1).await.status,
+        StatusCode::OK,
+        "a retry"
+    );
+    start(app.clone(), E2).await.problem(409, "conflict");
+    assert_eq!(lease(app.clone()).await, StatusCode::NO_CONTENT, "spent");
+    approve(app.clone()).await.problem(409, "conflict");
+    let j = call(&app, "GET", &format!("/v1/jobs/{id}"), Some(READER), None)
+        .await
+        .json();
+    assert_eq!(j["execution"]["execution_id"], E1);
+    assert_eq!(j["execution"]["recorded"], false);
+    // A record naming another execution: 409.
+    call(
+        &app,
+        "POST",
+        &format!("/v1/jobs/{id}/executions"),
+        Some(AGENT),
+        Some(
+            &json!({"rig": "rig-1", "plan_sha256": sha, "status": "completed", "execution_id": E2}),
+        ),
+    )
+    .await
+    .problem(409, "conflict");
+    // The lease expires: the service records the execution failed ("agent lost").
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    let recs = loop {
+        let recs = call(
+            &app,
+            "GET",
+            &format!("/v1/jobs/{id}/executions"),
+            Some(READER),
+            None,
+        )
+        .await
+        .json();
+        if !recs["items"].as_array().unwrap().is_empty() {
+            break recs;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no 'agent lost' record in 30 s"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    let items = recs["items"].as_array().unwrap();
+    assert_eq!(items.len(), 1, "{recs}");
+    assert_eq!(items[0]["id"], E1);
+    assert_eq!(items[0]["recorded_by"], "service");
+    assert_eq!(items[0]["status"], "failed");
+    let msg = items[0]["events"][0]["message"].as_str().unwrap();
+    assert!(
+        msg.contains("agent lost during execution") && msg.contains("last contact"),
+        "{msg}"
+    );
+    // The agent's own record replaces it (201), a retry answers 200 with the stored one.
+    let mine = json!({"rig": "rig-1", "plan_sha256": sha, "status": "failed", "execution_id": E1,
+        "events": [{"t": 0.0, "kind": "cause", "message": "agent stopped during execution"}]});
+    let r = call(
+        &app,
+        "POST",
+        &format!("/v1/jobs/{id}/executions"),
+        Some(AGENT),
+        Some(&mine),
+    )
+    .await;
+    assert_eq!(
+        r.status,
+        StatusCode::CREATED,
+        "{}",
+        String::from_utf8_lossy(&r.body)
+    );
+    let r = call(
+        &app,
+        "POST",
+        &format!("/v1/jobs/{id}/executions"),
+        Some(AGENT),
+        Some(&mine),
+    )
+    .await;
+    assert_eq!(r.status, StatusCode::OK);
+    let recs = call(
+        &app,
+        "GET",
+        &format!("/v1/jobs/{id}/executions"),
+        Some(READER),
+        None,
+    )
+    .await
+    .json();
+    let items = recs["items"].as_array().unwrap();
+    assert_eq!(items.len(), 1, "one record per execution: {recs}");
+    assert!(items[0]["recorded_by"]
+        .as_str()
+        .unwrap()
+        .starts_with("agent-"));
+    // A new run needs a new approval, possible now.
+    assert_eq!(approve(app.clone()).await.status, StatusCode::OK);
+    assert_eq!(lease(app.clone()).await, StatusCode::OK);
 }
