@@ -653,6 +653,42 @@ mod tests {
     }
 
     #[test]
+    fn a_consumer_heartbeat_that_cannot_stop_the_drives_is_refused_naming_it() {
+        let mut c = AgentConfig::example();
+        c.timing.master_heartbeat_timeout_ms = 0;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("timing.master_heartbeat_timeout_ms") && e.contains("got 0"),
+            "{e}"
+        );
+        c.timing.master_heartbeat_timeout_ms = 15; // < 2 × the 10 ms period
+        assert!(c.validate().is_err());
+        c.timing.master_heartbeat_timeout_ms = 100;
+        c.timing.restart_position_tolerance = f64::NAN;
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("timing.restart_position_tolerance"), "{e}");
+    }
+
+    #[test]
+    fn the_crash_bound_is_the_first_supervision_plus_the_ramp() {
+        let mut c = AgentConfig::example();
+        // defaults: consumer 100 ms beats the 33 × 5 ms buffer
+        let b = c.crash_bound();
+        assert!((b.detect_s - 0.101).abs() < 1e-9, "{b:?}");
+        // a longer consumer: the buffer bounds it
+        c.timing.master_heartbeat_timeout_ms = 2000;
+        c.timing.prefill = 60;
+        let b = c.crash_bound();
+        assert!((b.detect_s - 0.306).abs() < 1e-9, "{b:?}");
+        for a in &b.axes {
+            let ramp = a.velocity * a.velocity / (2.0 * a.velocity / a.ramp_s);
+            assert!((a.travel - (a.velocity * b.detect_s + ramp)).abs() < 1e-9);
+        }
+        let text = b.to_string();
+        assert!(text.contains("606 ms") && text.contains("zeta3"), "{text}");
+    }
+
+    #[test]
     fn counts_per_rev_must_be_four_times_whole_pulses() {
         let mut c = AgentConfig::example();
         c.axes[2].counts_per_rev = 4095.0;
