@@ -4,6 +4,7 @@ from .accepted import Accepted
 from .actuator_spec import ActuatorSpec
 from .approval import Approval
 from .approval_request import ApprovalRequest
+from .candidate import Candidate
 from .carriage_body_spec import CarriageBodySpec
 from .carriage_samples import CarriageSamples
 from .carriage_spec import CarriageSpec
@@ -71,6 +72,7 @@ __all__ = (
     "ActuatorSpec",
     "Approval",
     "ApprovalRequest",
+    "Candidate",
     "CarriageBodySpec",
     "CarriageSamples",
     "CarriageSpec",

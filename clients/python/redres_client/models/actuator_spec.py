@@ -26,6 +26,11 @@ class ActuatorSpec:
         current_peak (float): Drive peak current limit (A), ≥ `current_continuous`.
         screw_lead (float | None | Unset): Ball-screw lead K (m per turn), prismatic actuators only, > 0.
         rotor_inertia (float | None | Unset): Rotor inertia (kg·m²), ≥ 0; absent = no rotor term.
+        velocity_max (float | None | Unset): Largest joint rate |q̇| the drive may be asked for (rad/s for θ, m/s for ζ:
+            the motor's
+            speed limit over the transmission), > 0; absent = no limit.
+        acceleration_max (float | None | Unset): Largest joint acceleration |q̈| (rad/s² for θ, m/s² for ζ), > 0; absent
+            = no limit.
     """
 
     gear_ratio: float
@@ -35,6 +40,8 @@ class ActuatorSpec:
     current_peak: float
     screw_lead: float | None | Unset = UNSET
     rotor_inertia: float | None | Unset = UNSET
+    velocity_max: float | None | Unset = UNSET
+    acceleration_max: float | None | Unset = UNSET
 
     def to_dict(self) -> dict[str, Any]:
         gear_ratio = self.gear_ratio
@@ -59,6 +66,18 @@ class ActuatorSpec:
         else:
             rotor_inertia = self.rotor_inertia
 
+        velocity_max: float | None | Unset
+        if isinstance(self.velocity_max, Unset):
+            velocity_max = UNSET
+        else:
+            velocity_max = self.velocity_max
+
+        acceleration_max: float | None | Unset
+        if isinstance(self.acceleration_max, Unset):
+            acceleration_max = UNSET
+        else:
+            acceleration_max = self.acceleration_max
+
         field_dict: dict[str, Any] = {}
 
         field_dict.update(
@@ -74,6 +93,10 @@ class ActuatorSpec:
             field_dict["screw_lead"] = screw_lead
         if rotor_inertia is not UNSET:
             field_dict["rotor_inertia"] = rotor_inertia
+        if velocity_max is not UNSET:
+            field_dict["velocity_max"] = velocity_max
+        if acceleration_max is not UNSET:
+            field_dict["acceleration_max"] = acceleration_max
 
         return field_dict
 
@@ -108,6 +131,24 @@ class ActuatorSpec:
 
         rotor_inertia = _parse_rotor_inertia(d.pop("rotor_inertia", UNSET))
 
+        def _parse_velocity_max(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        velocity_max = _parse_velocity_max(d.pop("velocity_max", UNSET))
+
+        def _parse_acceleration_max(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        acceleration_max = _parse_acceleration_max(d.pop("acceleration_max", UNSET))
+
         actuator_spec = cls(
             gear_ratio=gear_ratio,
             efficiency=efficiency,
@@ -116,6 +157,8 @@ class ActuatorSpec:
             current_peak=current_peak,
             screw_lead=screw_lead,
             rotor_inertia=rotor_inertia,
+            velocity_max=velocity_max,
+            acceleration_max=acceleration_max,
         )
 
         return actuator_spec

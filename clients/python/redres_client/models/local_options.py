@@ -15,11 +15,14 @@ class LocalOptions:
     """Options of the local (gradient projection) scheme, also stage 1 of `two_stage`.
 
     Example:
-        {'gradient_step': 1e-05, 'initial_ascent_steps': 20000, 'max_step': 0.0002, 'max_substeps_per_sample': 5000}
+        {'gradient_step': 1e-05, 'initial_ascent_steps': 20000, 'max_step': 0.0002, 'max_substeps_per_sample': 32}
 
     Attributes:
         max_step (float | Unset): Largest carriage motion of one integration sub-step (m), > 0. Default: 0.0002.
-        max_substeps_per_sample (int | Unset): Cap on sub-steps per sample period, 1 to 10 000 000. Default: 5000.
+        max_substeps_per_sample (int | Unset): Cap on sub-steps per sample period, 1 to 10 000 000: with `max_step` a
+            rate limit on
+            the carriages (at most `max_step` × this per sample); where it binds, the rest of that
+            sample's flow is dropped. The default task needs at most 16. Default: 32.
         gradient_step (float | Unset): Ignored since the local scheme's derivatives are exact (m); still validated, in
             (0, 0.01). Default: 1e-05.
         zeta0 (list[float] | None | Unset): ζ(t₀) (m); default: the maximiser of φ_local at t₀ with the task at rest.
@@ -29,7 +32,7 @@ class LocalOptions:
     """
 
     max_step: float | Unset = 0.0002
-    max_substeps_per_sample: int | Unset = 5000
+    max_substeps_per_sample: int | Unset = 32
     gradient_step: float | Unset = 1e-05
     zeta0: list[float] | None | Unset = UNSET
     initial_ascent_steps: int | Unset = 20000

@@ -26,7 +26,7 @@ class Settings:
         {'c_a': 0.003, 'c_h': 25.0, 'c_j': 1e-05, 'c_r': 1.0, 'current_check': 'total', 'ddp': {'max_iterations': 100,
             'tolerance': 1e-12}, 'direct_global': {'coarse_stride': 4, 'generations': 40, 'max_evaluations': 1500,
             'population': 24, 'seed': 1, 'tolerance': 1e-09}, 'local': {'gradient_step': 1e-05, 'initial_ascent_steps':
-            20000, 'max_step': 0.0002, 'max_substeps_per_sample': 5000}, 'max_condition': 1000.0, 'min_serial_sine': 0.001,
+            20000, 'max_step': 0.0002, 'max_substeps_per_sample': 32}, 'max_condition': 1000.0, 'min_serial_sine': 0.001,
             'weights': {'c1': 0.02, 'c2': 0.95, 'c3': 0.01, 'c4': 0.005, 'c5': 0.01, 'c6': 0.005}}
 
     Attributes:
@@ -46,7 +46,7 @@ class Settings:
             1, 'tolerance': 1e-09}.
         local (LocalOptions | Unset): Options of the local (gradient projection) scheme, also stage 1 of `two_stage`.
             Example: {'gradient_step': 1e-05, 'initial_ascent_steps': 20000, 'max_step': 0.0002, 'max_substeps_per_sample':
-            5000}.
+            32}.
         ddp (DdpOptions | Unset): Options of stage 2 of `two_stage` (box-DDP). Example: {'max_iterations': 100,
             'tolerance': 1e-12}.
     """

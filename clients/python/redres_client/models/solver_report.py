@@ -10,6 +10,7 @@ from ..models.solver_status import SolverStatus
 from ..types import UNSET, Unset
 
 if TYPE_CHECKING:
+    from ..models.candidate import Candidate
     from ..models.stage_report import StageReport
 
 
@@ -30,6 +31,9 @@ class SolverReport:
         stage1 (None | StageReport | Unset):
         stage2 (None | StageReport | Unset):
         message (None | str | Unset): Free text.
+        candidates (list[Candidate] | None | Unset): `auto` only: every strategy it ran, in order, and how each plan
+            ranked; the plan is
+            the winner's.
     """
 
     status: SolverStatus
@@ -41,6 +45,7 @@ class SolverReport:
     stage1: None | StageReport | Unset = UNSET
     stage2: None | StageReport | Unset = UNSET
     message: None | str | Unset = UNSET
+    candidates: list[Candidate] | None | Unset = UNSET
     additional_properties: dict[str, Any] = _attrs_field(init=False, factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -91,6 +96,18 @@ class SolverReport:
         else:
             message = self.message
 
+        candidates: list[dict[str, Any]] | None | Unset
+        if isinstance(self.candidates, Unset):
+            candidates = UNSET
+        elif isinstance(self.candidates, list):
+            candidates = []
+            for candidates_type_0_item_data in self.candidates:
+                candidates_type_0_item = candidates_type_0_item_data.to_dict()
+                candidates.append(candidates_type_0_item)
+
+        else:
+            candidates = self.candidates
+
         field_dict: dict[str, Any] = {}
         field_dict.update(self.additional_properties)
         field_dict.update(
@@ -111,11 +128,14 @@ class SolverReport:
             field_dict["stage2"] = stage2
         if message is not UNSET:
             field_dict["message"] = message
+        if candidates is not UNSET:
+            field_dict["candidates"] = candidates
 
         return field_dict
 
     @classmethod
     def from_dict(cls, src_dict: Mapping[str, Any]) -> Self:
+        from ..models.candidate import Candidate
         from ..models.stage_report import StageReport
 
         d = dict(src_dict)
@@ -196,6 +216,28 @@ class SolverReport:
 
         message = _parse_message(d.pop("message", UNSET))
 
+        def _parse_candidates(data: object) -> list[Candidate] | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            try:
+                if not isinstance(data, list):
+                    raise TypeError()
+                candidates_type_0 = []
+                _candidates_type_0 = data
+                for candidates_type_0_item_data in _candidates_type_0:
+                    candidates_type_0_item = Candidate.from_dict(candidates_type_0_item_data)
+
+                    candidates_type_0.append(candidates_type_0_item)
+
+                return candidates_type_0
+            except (TypeError, ValueError, AttributeError, KeyError):
+                pass
+            return cast(list[Candidate] | None | Unset, data)
+
+        candidates = _parse_candidates(d.pop("candidates", UNSET))
+
         solver_report = cls(
             status=status,
             iterations=iterations,
@@ -206,6 +248,7 @@ class SolverReport:
             stage1=stage1,
             stage2=stage2,
             message=message,
+            candidates=candidates,
         )
 
         solver_report.additional_properties = d

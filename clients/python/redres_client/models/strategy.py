@@ -2,6 +2,7 @@ from enum import StrEnum
 
 
 class Strategy(StrEnum):
+    AUTO = "auto"
     DIRECT_GLOBAL = "direct_global"
     LOCAL = "local"
     NON_REDUNDANT = "non_redundant"

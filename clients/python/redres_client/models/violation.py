@@ -26,6 +26,11 @@ class Violation:
         t (float | None | Unset): Time of that sample (s).
         chain (int | None | Unset): Chain number, 1..=3, for kinematic violations.
         input_ (int | None | Unset): Input number, 1..=n (θ₁, θ₂, θ₃, ζ₁, ζ₂, ζ₃), for actuator violations.
+        excess (float | None | Unset): The margin by which it is violated, ≥ 0, in the units of the kind: |value −
+            limit|
+            for currents (A), travel (m), reach (m), conditioning (κ(A′) − `max_condition`) and the
+            serial threshold; absent where a sign change is the violation (a singularity crossed
+            between samples, or met exactly).
     """
 
     kind: ViolationKind
@@ -36,6 +41,7 @@ class Violation:
     t: float | None | Unset = UNSET
     chain: int | None | Unset = UNSET
     input_: int | None | Unset = UNSET
+    excess: float | None | Unset = UNSET
     additional_properties: dict[str, Any] = _attrs_field(init=False, factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -73,6 +79,12 @@ class Violation:
         else:
             input_ = self.input_
 
+        excess: float | None | Unset
+        if isinstance(self.excess, Unset):
+            excess = UNSET
+        else:
+            excess = self.excess
+
         field_dict: dict[str, Any] = {}
         field_dict.update(self.additional_properties)
         field_dict.update(
@@ -91,6 +103,8 @@ class Violation:
             field_dict["chain"] = chain
         if input_ is not UNSET:
             field_dict["input"] = input_
+        if excess is not UNSET:
+            field_dict["excess"] = excess
 
         return field_dict
 
@@ -151,6 +165,15 @@ class Violation:
 
         input_ = _parse_input_(d.pop("input", UNSET))
 
+        def _parse_excess(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        excess = _parse_excess(d.pop("excess", UNSET))
+
         violation = cls(
             kind=kind,
             value=value,
@@ -160,6 +183,7 @@ class Violation:
             t=t,
             chain=chain,
             input_=input_,
+            excess=excess,
         )
 
         violation.additional_properties = d
