@@ -183,4 +183,4 @@ def test_auto_names_the_winner_and_least_violation_margins_are_data(planner, tas
     assert currents, [v.kind for v in q.violations]
     for v in currents:
         assert v.excess == pytest.approx(v.value - v.limit, rel=1e-12)
-        assert v.input in (1, 2, 3)
+        assert v.input_ in (1, 2, 3)
