@@ -474,9 +474,13 @@ test('"needs the approver role" only where the plan can be approved', { skip }, 
     await page.waitForSelector('[data-testid=plan-view][data-state=ready]', { timeout: 30000 });
     return /approver role/.test(await page.textContent('#plan-view'));
   };
-  // approved and executed: nothing left to approve; infeasible: no role can approve it
-  assert.ok((await call('GET', `/v1/jobs/${jobs.twoStage}`, TOKENS.reader)).json.approval);
-  assert.equal(await hint(jobs.twoStage), false, 'approved plan: no role hint');
+  // approved: nothing to approve until its run has a final record, then another run may be
+  // approved (issue 23); infeasible: no role can approve it
+  const ts = (await call('GET', `/v1/jobs/${jobs.twoStage}`, TOKENS.reader)).json;
+  assert.ok(ts.approval);
+  const again = !!(ts.execution && ts.execution.recorded);
+  console.log(`two_stage job: approved, execution ${JSON.stringify(ts.execution)}: approvable again ${again}`);
+  assert.equal(await hint(jobs.twoStage), again, 'approved plan: the hint only where another run can be approved');
   assert.equal(await hint(jobs.baseline), false, 'infeasible plan: no role hint');
   const custom = (await call('GET', `/v1/jobs/${jobs.custom}`, TOKENS.reader)).json;
   const approvable = custom.status === 'succeeded' && custom.feasible === true && !custom.approval;
