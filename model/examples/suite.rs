@@ -2,8 +2,11 @@
 //! on `--cases` machines and tasks of [`redres_model::suite`], and the table of issue 22.
 //!
 //! ```text
-//! cargo run --release -p redres-model --example suite -- --cases 80 [--from 0] [--verbose]
+//! cargo run --release -p redres-model --example suite -- --cases 80 [--from 0] [--verbose] [--dump DIR]
 //! ```
+//!
+//! `--dump DIR` writes each case's robot and task documents (`DIR/robot-<seed>.json`,
+//! `DIR/task-<seed>.json`), so any case can be planned again with `redres plan`.
 //!
 //! Per strategy: feasible plans against the known-feasible cases (where any strategy, or a
 //! differential evolution over direct_global's six end values that searches only for
@@ -36,6 +39,11 @@ fn main() {
     let cases = arg(&args, "--cases", 24);
     let from = arg(&args, "--from", 0);
     let verbose = args.iter().any(|a| a == "--verbose");
+    let dump = args
+        .iter()
+        .position(|a| a == "--dump")
+        .and_then(|i| args.get(i + 1))
+        .map(std::path::PathBuf::from);
     let strategies: Vec<Strategy> = Strategy::ALL.into_iter().chain([Strategy::Auto]).collect();
     let settings = Settings::default();
     // feasibility alone: every weight zero, so any feasible point is as good as another and the
@@ -58,6 +66,18 @@ fn main() {
     let mut rows = Vec::new();
     for seed in from..from + cases {
         let case = suite::case(seed);
+        if let Some(dir) = &dump {
+            std::fs::create_dir_all(dir).expect("the dump directory");
+            let write = |name: String, v: String| std::fs::write(dir.join(name), v).expect("write");
+            write(
+                format!("robot-{seed}.json"),
+                serde_json::to_string_pretty(&case.robot).unwrap(),
+            );
+            write(
+                format!("task-{seed}.json"),
+                serde_json::to_string_pretty(&case.task).unwrap(),
+            );
+        }
         let robot = case.robot();
         let task = case.task();
         let mut row = Row {
