@@ -147,39 +147,58 @@ impl Caller {
     }
 }
 
-/// Digest → holder.
-#[derive(Debug, Clone, Default)]
+/// Digest → holder. Replaceable as a whole while the service runs ([`Tokens::replace`]: SIGHUP
+/// re-reads the configured tokens), so a token added to the configuration works without a
+/// restart.
+#[derive(Debug, Default)]
 pub struct Tokens {
-    by_digest: HashMap<String, Caller>,
+    by_digest: std::sync::RwLock<HashMap<String, Caller>>,
+}
+
+fn index(tokens: &[TokenConfig]) -> HashMap<String, Caller> {
+    tokens
+        .iter()
+        .map(|t| {
+            (
+                t.sha256.to_ascii_lowercase(),
+                Caller {
+                    name: t.name.clone(),
+                    role: t.role,
+                },
+            )
+        })
+        .collect()
 }
 
 impl Tokens {
     /// Index the configured tokens.
     pub fn new(tokens: &[TokenConfig]) -> Tokens {
         Tokens {
-            by_digest: tokens
-                .iter()
-                .map(|t| {
-                    (
-                        t.sha256.to_ascii_lowercase(),
-                        Caller {
-                            name: t.name.clone(),
-                            role: t.role,
-                        },
-                    )
-                })
-                .collect(),
+            by_digest: std::sync::RwLock::new(index(tokens)),
         }
+    }
+
+    /// Replace every token by `tokens` at once (a request sees the old set or the new one);
+    /// returns how many there are now.
+    pub fn replace(&self, tokens: &[TokenConfig]) -> usize {
+        let new = index(tokens);
+        let n = new.len();
+        *self.by_digest.write().unwrap_or_else(|e| e.into_inner()) = new;
+        n
+    }
+
+    fn read(&self) -> std::sync::RwLockReadGuard<'_, HashMap<String, Caller>> {
+        self.by_digest.read().unwrap_or_else(|e| e.into_inner())
     }
 
     /// Number of tokens.
     pub fn len(&self) -> usize {
-        self.by_digest.len()
+        self.read().len()
     }
 
     /// Whether none are configured.
     pub fn is_empty(&self) -> bool {
-        self.by_digest.is_empty()
+        self.read().is_empty()
     }
 
     /// Authenticate an `Authorization` header value.
@@ -197,7 +216,7 @@ impl Tokens {
             .ok_or_else(|| {
                 AuthError::Unauthorized("the Authorization header must be `Bearer TOKEN`".into())
             })?;
-        self.by_digest
+        self.read()
             .get(&sha256_hex(token.as_bytes()))
             .cloned()
             .ok_or_else(|| AuthError::Unauthorized("unknown token".into()))

@@ -22,8 +22,11 @@ use crate::config::{Config, LogFormat};
 pub fn init_logging(format: LogFormat) {
     use tracing_subscriber::EnvFilter;
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info"));
+    // colour only on a terminal: a log redirected to a file or a journal gets plain text
+    let ansi = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let b = tracing_subscriber::fmt()
         .with_env_filter(filter)
+        .with_ansi(ansi)
         .with_writer(std::io::stderr);
     let _ = match format {
         LogFormat::Json => b.json().flatten_event(true).try_init(),
@@ -174,12 +177,43 @@ pub fn run_from_cli(
             .map_err(|e| CliError::Internal(e.to_string()))?;
         tracing::info!(%addr, %scheme, data_dir = %data_dir.display(), workers = state.pool.workers(),
             queue_capacity = state.pool.capacity(), "redres serving");
+        // SIGHUP re-reads the tokens on every transport (and, with TLS, the certificate): a
+        // reload never ends the process, whose default action on SIGHUP would be to exit
+        let reload = reload_tokens_on_sighup(state.tokens.clone(), config)
+            .map_err(|e| CliError::Internal(format!("SIGHUP handler: {e}")))?;
         // machine-readable line for scripts and tests that bind port 0
         println!("listening on {scheme}://{addr}");
-        serve_with(listener, state, transport, shutdown_signal())
+        let served = serve_with(listener, state, transport, shutdown_signal())
             .await
-            .map_err(|e| CliError::Internal(e.to_string()))
+            .map_err(|e| CliError::Internal(e.to_string()));
+        reload.abort();
+        served
     })
+}
+
+/// On every SIGHUP, load the configuration again (the file `config`, if any, and the
+/// environment, as at startup) and replace the tokens by its tokens; a configuration that no
+/// longer loads leaves the tokens as they were. Each outcome is logged.
+fn reload_tokens_on_sighup(
+    tokens: std::sync::Arc<crate::auth::Tokens>,
+    config: Option<PathBuf>,
+) -> std::io::Result<tokio::task::JoinHandle<()>> {
+    use tokio::signal::unix::{signal, SignalKind};
+    let mut hup = signal(SignalKind::hangup())?;
+    Ok(tokio::spawn(async move {
+        while hup.recv().await.is_some() {
+            match Config::load(config.as_deref(), |k| std::env::var(k).ok()) {
+                Ok(c) => {
+                    let n = tokens.replace(&c.tokens);
+                    tracing::info!(tokens = n, "SIGHUP: tokens re-read from the configuration");
+                }
+                Err(e) => tracing::error!(
+                    error = %e,
+                    "SIGHUP: the configuration does not load; the previous tokens stay in use"
+                ),
+            }
+        }
+    }))
 }
 
 /// `Retry-After` value helper for tests.

@@ -13,6 +13,7 @@ mod openapi;
 mod process;
 mod replicas;
 mod router;
+mod sighup;
 mod socket;
 mod store_conformance;
 mod studies;
