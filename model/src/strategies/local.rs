@@ -490,16 +490,21 @@ fn peak_excess(
     let dt = task.dt;
     let zd: [f64; 3] = std::array::from_fn(|i| (next[i] - prev[i]) / (2.0 * dt));
     let zdd: [f64; 3] = std::array::from_fn(|i| (next[i] - 2.0 * cur[i] + prev[i]) / (dt * dt));
-    let Ok(s) = ev.sample(
-        &task.pose[k],
-        &task.pose_dot[k],
-        &task.pose_ddot[k],
-        cur,
-        &zd,
-        &zdd,
-    ) else {
+    let mut s = crate::eval::Sample::blank();
+    if ev
+        .sample_for_limits(
+            &task.pose[k],
+            &task.pose_dot[k],
+            &task.pose_ddot[k],
+            cur,
+            &zd,
+            &zdd,
+            &mut s,
+        )
+        .is_err()
+    {
         return 0.0;
-    };
+    }
     let total = settings.current_check == crate::settings::CurrentCheck::Total;
     let robot = ev.robot();
     let mut v = 0.0;
