@@ -57,7 +57,9 @@ def test_plan_arrays_have_the_right_shapes(planner, two_stage_job, task):
 
 
 def test_plan_before_success_is_a_conflict(planner, task):
-    job_id = planner.submit(task, "direct_global", settings={"direct_global": {"max_evaluations": 3000}})
+    # long by its budget (see test_cancel_a_long_job), so the plan is asked for before it exists
+    long = {"max_evaluations": 10_000_000, "generations": 1_000_000, "population": 200}
+    job_id = planner.submit(task, "direct_global", settings={"direct_global": long})
     try:
         with pytest.raises(RedresError) as e:
             planner.plan(job_id)
@@ -68,7 +70,10 @@ def test_plan_before_success_is_a_conflict(planner, task):
 
 
 def test_cancel_a_long_job(planner, task):
-    job_id = planner.submit(task, "direct_global", settings={"direct_global": {"max_evaluations": 100000}})
+    # long by its budget, not by the machine's speed: 6 M coarse evaluations in the global phase
+    # (a solve of a few seconds at most could end before the cancel arrives)
+    long = {"max_evaluations": 10_000_000, "generations": 1_000_000, "population": 200}
+    job_id = planner.submit(task, "direct_global", settings={"direct_global": long})
     deadline = time.monotonic() + 60
     while planner.job(job_id).status == JobStatus.QUEUED and time.monotonic() < deadline:
         time.sleep(0.1)

@@ -235,30 +235,8 @@ fn two_stage_asymmetric_task_starts_and_ends_at_rest() {
     let raw = Case {
         plan: {
             let mut p = c.plan.clone();
-            let s = Settings::default();
             let reference = p.reference_zeta.clone().unwrap();
-            let mut zeta = vec![[0.0; 3]; reference.len()];
-            let mut ddp = redres_model::ddp::BoxDdp::new(reference.len());
-            for i in 0..3 {
-                let r: Vec<f64> = reference.iter().map(|z| z[i]).collect();
-                let ch = &c.robot.chains[i];
-                let m = 1e-6 * (ch.zeta_max - ch.zeta_min);
-                let problem = redres_model::ddp::CarriageProblem::new(ProblemSpec {
-                    reference: &r,
-                    dt: c.task.dt,
-                    c_r: s.c_r,
-                    c_a: s.c_a,
-                    c_j: s.c_j,
-                    lower: ch.zeta_min + m,
-                    upper: ch.zeta_max - m,
-                })
-                .unwrap();
-                ddp.solve(&problem, &s.ddp, &redres_model::SolveControl::new())
-                    .unwrap();
-                for (z, v) in zeta.iter_mut().zip(ddp.solution()) {
-                    z[i] = *v;
-                }
-            }
+            let zeta = common::raw_stage2_zeta(&c.robot, &c.task, &reference);
             p.zeta = zeta;
             p
         },

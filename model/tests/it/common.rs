@@ -54,3 +54,39 @@ impl Rng {
         lo + (hi - lo) * self.uniform()
     }
 }
+
+/// Stage 2 at the default settings' weights, solved per carriage by the box-DDP from
+/// `reference` with no limit in view: MODEL.md §6's QP in the travel less 10⁻⁶ of it, as
+/// 534ecc1's two_stage solved it. One row per task sample (m).
+pub fn raw_stage2_zeta(
+    robot: &Robot,
+    task: &redres_model::Task,
+    reference: &[[f64; 3]],
+) -> Vec<[f64; 3]> {
+    use redres_model::ddp::{BoxDdp, CarriageProblem, ProblemSpec};
+    let settings = redres_model::Settings::default();
+    let n = task.len();
+    let mut ddp = BoxDdp::new(n);
+    let mut zeta = vec![[0.0; 3]; n];
+    for i in 0..3 {
+        let r: Vec<f64> = reference.iter().map(|z| z[i]).collect();
+        let ch = &robot.chains[i];
+        let m = 1e-6 * (ch.zeta_max - ch.zeta_min);
+        let problem = CarriageProblem::new(ProblemSpec {
+            reference: &r,
+            dt: task.dt,
+            c_r: settings.c_r,
+            c_a: settings.c_a,
+            c_j: settings.c_j,
+            lower: ch.zeta_min + m,
+            upper: ch.zeta_max - m,
+        })
+        .unwrap();
+        ddp.solve(&problem, &settings.ddp, &redres_model::SolveControl::new())
+            .unwrap();
+        for (z, s) in zeta.iter_mut().zip(ddp.solution()) {
+            z[i] = *s;
+        }
+    }
+    zeta
+}

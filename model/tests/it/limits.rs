@@ -10,7 +10,6 @@
 //!
 //! The failing-before figures (from `examples/suite.rs` on 534ecc1) are in each test's doc.
 
-use redres_model::ddp::{BoxDdp, CarriageProblem, ProblemSpec};
 use redres_model::plan::ViolationKind;
 use redres_model::strategies::local_reference;
 use redres_model::{
@@ -79,35 +78,12 @@ fn local_never_exceeds_a_current_limit_the_held_carriages_keep() {
 /// Stage 2 at the settings' c_r, solved here from the stage-1 reference exactly as 534ecc1's
 /// two_stage did (and as MODEL.md §6 states it), with no limit in view.
 fn raw_stage2(robot: &Robot, task: &Task, reference: &[[f64; 3]]) -> Plan {
-    let settings = Settings::default();
-    let n = task.len();
-    let mut ddp = BoxDdp::new(n);
-    let mut zeta = vec![[0.0; 3]; n];
-    for i in 0..3 {
-        let r: Vec<f64> = reference.iter().map(|z| z[i]).collect();
-        let ch = &robot.chains[i];
-        let m = 1e-6 * (ch.zeta_max - ch.zeta_min);
-        let problem = CarriageProblem::new(ProblemSpec {
-            reference: &r,
-            dt: task.dt,
-            c_r: settings.c_r,
-            c_a: settings.c_a,
-            c_j: settings.c_j,
-            lower: ch.zeta_min + m,
-            upper: ch.zeta_max - m,
-        })
-        .unwrap();
-        ddp.solve(&problem, &settings.ddp, &SolveControl::new())
-            .unwrap();
-        for (z, s) in zeta.iter_mut().zip(ddp.solution()) {
-            z[i] = *s;
-        }
-    }
+    let zeta = crate::common::raw_stage2_zeta(robot, task, reference);
     evaluate(
         robot,
         task,
         &Carriage::from_positions(zeta, task.dt),
-        &settings,
+        &Settings::default(),
     )
     .unwrap()
 }
