@@ -363,6 +363,11 @@ async fn run_agent(dir: &std::path::Path, name: &str, cfg: &AgentConfig) -> Stri
     .unwrap();
     let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "agent {name} failed: {err}");
+    // its log goes to a pipe, not a terminal: no colour codes
+    assert!(
+        !err.contains('\u{1b}'),
+        "colour codes in agent {name}'s piped log: {err}"
+    );
     err
 }
 
