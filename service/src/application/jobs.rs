@@ -206,10 +206,7 @@ impl Jobs {
                 if fp == fingerprint {
                     return Ok(existing);
                 }
-                return Err(AppError::Conflict(format!(
-                    "Idempotency-Key already used for job {} with a different request",
-                    existing.id
-                )));
+                return Err(key_conflict(existing.id));
             }
         }
         let Some(slot) = self.pool.try_reserve() else {
@@ -234,9 +231,7 @@ impl Jobs {
                 Ok(r)
             }
             Inserted::Existing(r) => Ok(r),
-            Inserted::KeyConflict(id) => Err(AppError::Conflict(format!(
-                "Idempotency-Key already used for job {id} with a different request"
-            ))),
+            Inserted::KeyConflict(id) => Err(key_conflict(id)),
         }
     }
 
@@ -647,4 +642,12 @@ impl Jobs {
         };
         self.metrics.render(&snap)
     }
+}
+
+/// The one answer to an `Idempotency-Key` that names job `id` with a different request: found
+/// before the insert, or by the store's insert racing another submit with the same key.
+fn key_conflict(id: Uuid) -> AppError {
+    AppError::Conflict(format!(
+        "Idempotency-Key already used for job {id} with a different request"
+    ))
 }
