@@ -352,6 +352,53 @@ impl<'r> Evaluator<'r> {
     }
 }
 
+impl Evaluator<'_> {
+    /// The terms of the violation measure V that one sample can break (model/docs/MODEL.md §9):
+    /// its peak currents, joint rates and accelerations against the drives' limits, with the
+    /// same currents as [`Self::score`]. 0 where the sample has no quantities (a singular or
+    /// unreachable position is no excess of these; the plan reports it). The local scheme's
+    /// per-step limit. Allocation-free.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_excess(
+        &self,
+        settings: &Settings,
+        pose: &[f64; 3],
+        pose_dot: &[f64; 3],
+        pose_ddot: &[f64; 3],
+        zeta: &[f64; 3],
+        zeta_dot: &[f64; 3],
+        zeta_ddot: &[f64; 3],
+    ) -> f64 {
+        let mut s = Sample::blank();
+        if self
+            .fill(
+                pose, pose_dot, pose_ddot, zeta, zeta_dot, zeta_ddot, false, &mut s,
+            )
+            .is_err()
+        {
+            return 0.0;
+        }
+        let (zd, zdd) = if self.actuation.is_redundant() {
+            (*zeta_dot, *zeta_ddot)
+        } else {
+            ([0.0; 3], [0.0; 3])
+        };
+        let mut acc = CostSums::new();
+        let ni = self.inputs();
+        acc.add_currents(
+            &CurrentFactors::new(self.robot, settings),
+            &s.torque,
+            &s.rates.theta_ddot,
+            &zdd,
+            ni,
+        );
+        if let Some(r) = RateFactors::new(self.robot) {
+            acc.add_rates(&r, &s.rates.theta_dot, &s.rates.theta_ddot, &zd, &zdd, ni);
+        }
+        acc.excess(self.robot, ni, false)
+    }
+}
+
 /// The violation measure of a trajectory that meets a singularity, leaves the workspace or the
 /// travel: larger than any current excess, so that every such trajectory ranks below every one
 /// that only asks too much current (model/docs/MODEL.md §9).
@@ -578,6 +625,15 @@ impl CostSums {
     /// The cost and the current part of the violation measure over the first `ni` inputs:
     /// Σⱼ max(0, peakⱼ/I_peak,ⱼ − 1) + max(0, rmsⱼ/I_cont,ⱼ − 1).
     fn score(&self, robot: &Robot, settings: &Settings, ni: usize) -> Score {
+        Score {
+            cost: self.cost(settings),
+            violation: self.excess(robot, ni, true),
+        }
+    }
+
+    /// The limit part of V over the first `ni` inputs: the peak-current, rate and acceleration
+    /// terms, and with `rms` the RMS-current term (a whole-task limit, not a sample's).
+    fn excess(&self, robot: &Robot, ni: usize, rms: bool) -> f64 {
         let mut v = 0.0;
         for j in 0..ni {
             let act = if j < 3 {
@@ -585,18 +641,18 @@ impl CostSums {
             } else {
                 &robot.chains[j - 3].prismatic
             };
-            let rms = (self.sq[j] / self.count.max(1) as f64).sqrt();
             v += (self.peak[j] / act.current_peak - 1.0).max(0.0);
-            v += (rms / act.current_continuous - 1.0).max(0.0);
+            if rms {
+                let rms = (self.sq[j] / self.count.max(1) as f64).sqrt();
+                v += (rms / act.current_continuous - 1.0).max(0.0);
+            }
             v += (self.rate[j] - 1.0).max(0.0);
             v += (self.accel[j] - 1.0).max(0.0);
         }
         if v.is_nan() {
-            v = SINGULAR_VIOLATION;
-        }
-        Score {
-            cost: self.cost(settings),
-            violation: v,
+            SINGULAR_VIOLATION
+        } else {
+            v
         }
     }
 }

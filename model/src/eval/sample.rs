@@ -109,34 +109,6 @@ impl Evaluator<'_> {
         Ok(s)
     }
 
-    /// What a limit check needs of a sample, written into `out`: [`Self::sample`]'s kinematics,
-    /// rates, torques and currents, without the joint angles or κ(J) (NaN): the local scheme's
-    /// per-step limit check (model/docs/MODEL.md §9), at a third of a full sample's cost.
-    /// Allocation-free.
-    #[allow(clippy::too_many_arguments)]
-    pub fn sample_for_limits(
-        &self,
-        pose: &[f64; 3],
-        pose_dot: &[f64; 3],
-        pose_ddot: &[f64; 3],
-        zeta: &[f64; 3],
-        zeta_dot: &[f64; 3],
-        zeta_ddot: &[f64; 3],
-        out: &mut Sample,
-    ) -> Result<(), SampleIssue> {
-        self.fill(
-            pose, pose_dot, pose_ddot, zeta, zeta_dot, zeta_ddot, false, out,
-        )?;
-        let zdd = if self.actuation().is_redundant() {
-            *zeta_ddot
-        } else {
-            [0.0; 3]
-        };
-        (out.current, out.current_rotor) =
-            currents(self.robot(), &out.torque, &out.rates.theta_ddot, &zdd);
-        Ok(())
-    }
-
     /// [`Self::sample`] written into `out` (a buffer reused from sample to sample, so that the
     /// hot loops copy no `Sample` around), without the joint angles (θᵢ, βᵢ NaN: no cost needs
     /// them, and the plan unwraps its own); with `full = false` the other quantities no cost

@@ -473,10 +473,9 @@ pub fn local_reference(
     })
 }
 
-/// Σⱼ max(0, |Iⱼ|/I_peak,ⱼ − 1) (+ the same for the rate and acceleration limits) at sample `k` of `task` with the carriages at `cur` and their
-/// rates by the central differences of [`Carriage::from_positions`] (`prev`, `next`: the
-/// neighbouring samples), the currents as `settings.current_check` checks them. 0 where the
-/// sample has no quantities: a singular position is no current excess, and the plan reports it.
+/// The per-sample limit terms of V ([`Evaluator::sample_excess`]) at sample `k` of `task` with
+/// the carriages at `cur` and their rates by the central differences of
+/// [`Carriage::from_positions`] (`prev`, `next`: the neighbouring samples).
 #[allow(clippy::too_many_arguments)]
 fn peak_excess(
     ev: &Evaluator,
@@ -490,45 +489,15 @@ fn peak_excess(
     let dt = task.dt;
     let zd: [f64; 3] = std::array::from_fn(|i| (next[i] - prev[i]) / (2.0 * dt));
     let zdd: [f64; 3] = std::array::from_fn(|i| (next[i] - 2.0 * cur[i] + prev[i]) / (dt * dt));
-    let mut s = crate::eval::Sample::blank();
-    if ev
-        .sample_for_limits(
-            &task.pose[k],
-            &task.pose_dot[k],
-            &task.pose_ddot[k],
-            cur,
-            &zd,
-            &zdd,
-            &mut s,
-        )
-        .is_err()
-    {
-        return 0.0;
-    }
-    let total = settings.current_check == crate::settings::CurrentCheck::Total;
-    let robot = ev.robot();
-    let mut v = 0.0;
-    for j in 0..6 {
-        let act = if j < 3 {
-            &robot.chains[j].revolute
-        } else {
-            &robot.chains[j - 3].prismatic
-        };
-        let i = if total {
-            s.current[j] + s.current_rotor[j]
-        } else {
-            s.current[j]
-        };
-        v += (i.abs() / act.current_peak - 1.0).max(0.0);
-        let (qd, qdd) = if j < 3 {
-            (s.rates.theta_dot[j], s.rates.theta_ddot[j])
-        } else {
-            (zd[j - 3], zdd[j - 3])
-        };
-        v += (qd.abs() / act.velocity_max - 1.0).max(0.0);
-        v += (qdd.abs() / act.acceleration_max - 1.0).max(0.0);
-    }
-    v
+    ev.sample_excess(
+        settings,
+        &task.pose[k],
+        &task.pose_dot[k],
+        &task.pose_ddot[k],
+        cur,
+        &zd,
+        &zdd,
+    )
 }
 
 /// The carriage position at sample k + 1 given the flow's `proposal` (model/docs/MODEL.md §9):
@@ -621,10 +590,7 @@ pub(crate) fn local_plan(
                     "violates less"
                 }
             );
-            message = Some(match message {
-                Some(m) => format!("{m}; {why}"),
-                None => why,
-            });
+            super::append_note(&mut message, why);
             plan = held;
         }
     }

@@ -34,13 +34,10 @@ pub fn auto(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl)
     plans.push(direct_global(robot, task, settings, ctl)?);
     let t_local = Instant::now();
     let run = local_reference(robot, task, settings, ctl, |_| {})?;
-    let local_run = run.clone();
-    plans.push(two_stage::two_stage_from(
-        robot, task, settings, ctl, run, t_local,
-    )?);
-    plans.push(local::local_plan(robot, task, settings, local_run, t_local));
-    // report in the order of model/docs/MODEL.md §6
-    plans.swap(2, 3);
+    let (two, local) = two_stage::two_stage_from(robot, task, settings, ctl, run, t_local)?;
+    // in the order of model/docs/MODEL.md §6
+    plans.push(local);
+    plans.push(two);
     let mut best = 0;
     for i in 1..plans.len() {
         if plans[i].score().better(&plans[best].score()) {
@@ -85,6 +82,14 @@ pub fn auto(robot: &Robot, task: &Task, settings: &Settings, ctl: &SolveControl)
     plan.solver.wall_time_s = start.elapsed().as_secs_f64();
     plan.solver.candidates = Some(candidates);
     Ok(plan)
+}
+
+/// Add `note` to a solver report's free-text message, after what it already says.
+pub(crate) fn append_note(message: &mut Option<String>, note: String) {
+    *message = Some(match message.take() {
+        Some(m) => format!("{m}; {note}"),
+        None => note,
+    });
 }
 
 /// The six-input machine with every carriage held at `zeta_lock` (ζ̇ = ζ̈ = 0), evaluated as a

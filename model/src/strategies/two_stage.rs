@@ -119,10 +119,11 @@ pub fn two_stage(
 ) -> Result<Plan> {
     let start = Instant::now();
     let run = local_reference(robot, task, settings, ctl, |p| ctl.set_progress(0.85 * p))?;
-    two_stage_from(robot, task, settings, ctl, run, start)
+    Ok(two_stage_from(robot, task, settings, ctl, run, start)?.0)
 }
 
-/// [`two_stage`] given its stage 1 `run` (started at `start`).
+/// [`two_stage`] given its stage 1 `run` (started at `start`), and the local strategy's plan of
+/// that same run, which it weighs (so `auto` need not make it again).
 pub(crate) fn two_stage_from(
     robot: &Robot,
     task: &Task,
@@ -130,7 +131,7 @@ pub(crate) fn two_stage_from(
     ctl: &SolveControl,
     run: super::LocalRun,
     start: Instant,
-) -> Result<Plan> {
+) -> Result<(Plan, Plan)> {
     let n = task.len();
     let mut ddp = BoxDdp::new(n);
     let ev = Evaluator::new(robot, Actuation::Redundant);
@@ -217,10 +218,7 @@ pub(crate) fn two_stage_from(
                 None => "nothing found violates less".into(),
             }
         );
-        stage2.message = Some(match stage2.message.take() {
-            Some(m) => format!("{m}; {note}"),
-            None => note,
-        });
+        super::append_note(&mut stage2.message, note);
     }
     if stage1_held && stage1.score().at_least(&plan.score()) && !stopped {
         // the integrated motion broke limits the held carriages keep: a plan smoothed toward
@@ -231,10 +229,7 @@ pub(crate) fn two_stage_from(
              (cost {:.6} against {:.6}): they are the plan",
             stage1.cost, plan.cost
         );
-        stage2.message = Some(match stage2.message.take() {
-            Some(m) => format!("{m}; {note}"),
-            None => note,
-        });
+        super::append_note(&mut stage2.message, note);
         plan = stage1.clone();
         plan.strategy = "two_stage".into();
     }
@@ -252,5 +247,5 @@ pub(crate) fn two_stage_from(
         message: None,
         candidates: None,
     };
-    Ok(plan)
+    Ok((plan, stage1))
 }
