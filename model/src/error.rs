@@ -21,6 +21,8 @@ pub enum Document {
     Settings,
     /// A given carriage trajectory (evaluation).
     Carriage,
+    /// A measured motion (an execution record) given to identification.
+    Record,
 }
 
 impl Document {
@@ -31,6 +33,7 @@ impl Document {
             Document::Task => "task",
             Document::Settings => "settings",
             Document::Carriage => "carriage",
+            Document::Record => "record",
         }
     }
 

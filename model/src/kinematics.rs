@@ -8,7 +8,7 @@
 //! Rates of one chain come from one 2×2 system W·[θ̇, β̇]ᵀ = ρ̇ for velocity and acceleration
 //! alike, so no J̇ is ever formed.
 
-use nalgebra::{Matrix3, SMatrix, Vector2};
+use nalgebra::{Matrix3, SMatrix, Vector2, Vector3};
 
 use crate::robot::{Chain, Robot};
 
@@ -276,6 +276,52 @@ fn inverse3(a: &Matrix3<f64>) -> Option<Matrix3<f64>> {
         -c12 * f,
         c22 * f,
     ))
+}
+
+/// Forward position kinematics: the platform pose X = (x, y, α) (m, m, rad) at which the
+/// chains' revolute joints stand at `theta` (rad) with the carriages at `zeta` (m), found by
+/// Newton's method on θ(X) − θ from `guess` (the robot's elbow modes; the assembly mode is
+/// the one Newton reaches from `guess`, so a caller following a motion passes the previous
+/// pose). Angles compare modulo 2π. None when no pose within 1e-10 rad is found in 40 steps
+/// (the joints do not assemble the mechanism, or the guess is too far).
+pub fn forward(
+    robot: &Robot,
+    theta: &[f64; 3],
+    zeta: &[f64; 3],
+    guess: &[f64; 3],
+) -> Option<[f64; 3]> {
+    let wrap = |a: f64| {
+        let t = a.rem_euclid(std::f64::consts::TAU);
+        if t > std::f64::consts::PI {
+            t - std::f64::consts::TAU
+        } else {
+            t
+        }
+    };
+    let mut x = *guess;
+    for _ in 0..40 {
+        let k = position(robot, &x, zeta).ok()?;
+        let r = Vector3::from_fn(|i, _| wrap(k.chains[i].theta - theta[i]));
+        if r.amax() < 1e-10 {
+            return Some(x);
+        }
+        // dθ/dX: column a = θ̇ at Ẋ = e_a (ζ̇ = 0)
+        let mut d = Matrix3::zeros();
+        for a in 0..3 {
+            let mut e = [0.0; 3];
+            e[a] = 1.0;
+            let rt = rates(robot, &k, &x, &e, &[0.0; 3], &[0.0; 3], &[0.0; 3]);
+            for i in 0..3 {
+                d[(i, a)] = rt.theta_dot[i];
+            }
+        }
+        let mut dx = d.lu().solve(&r)?;
+        // a step of at most 2 cm / 0.1 rad keeps Newton in the guess's assembly mode
+        let scale = (dx.x.hypot(dx.y) / 0.02).max(dx.z.abs() / 0.1).max(1.0);
+        dx /= scale;
+        x = [x[0] - dx.x, x[1] - dx.y, x[2] - dx.z];
+    }
+    None
 }
 
 /// Joint rates of all chains at one sample.

@@ -28,6 +28,8 @@ pub mod error;
 pub mod eval;
 #[cfg(feature = "openapi")]
 mod examples;
+pub mod excitation;
+pub mod identify;
 pub mod kinematics;
 pub mod metrics;
 pub mod num;

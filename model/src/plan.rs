@@ -381,6 +381,13 @@ pub struct Plan {
     /// Predicted motor currents, rotor-inertia part (A), `[N+1][n]`.
     #[cfg_attr(feature = "openapi", schema(value_type = Vec<Vec<Option<f64>>>, required = true))]
     pub current_rotor: Rows,
+    /// Predicted friction currents coulomb·tanh(q̇/v_s) + viscous·q̇ (A), `[N+1][n]`
+    /// (model/docs/MODEL.md §4); present when the robot has friction and
+    /// `settings.include_friction`. The checked current of a sample is `current` (+
+    /// `current_rotor` where `current_check` is `total`) + `current_friction`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(value_type = Option<Vec<Vec<Option<f64>>>>))]
+    pub current_friction: Option<Rows>,
     /// Two-stage only: the stage-1 reference ζᴿ (m), `[N+1][3]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reference_zeta: Option<Vec<[f64; 3]>>,

@@ -76,7 +76,27 @@ pub struct ActuatorSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "openapi", schema(exclusive_minimum = 0.0))]
     pub acceleration_max: Option<f64>,
+    /// Coulomb friction as motor current (A), ≥ 0: the current term coulomb·tanh(q̇/v_s)
+    /// (model/docs/MODEL.md §4); absent = 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(minimum = 0.0))]
+    pub coulomb: Option<f64>,
+    /// Viscous friction as motor current per joint rate (A per rad/s for θ, A per m/s for ζ),
+    /// ≥ 0: the current term viscous·q̇; absent = 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(minimum = 0.0))]
+    pub viscous: Option<f64>,
+    /// Smoothing rate v_s of the Coulomb term (rad/s for θ, m/s for ζ), > 0; absent = the
+    /// joint rate of one motor revolution per minute, (2π/60)/(N·2π/K) for a screw,
+    /// (2π/60)/N for a revolute ([`DEFAULT_FRICTION_SMOOTHING_RPM`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "openapi", schema(exclusive_minimum = 0.0))]
+    pub friction_smoothing: Option<f64>,
 }
+
+/// The motor speed (rpm) whose joint rate is the default smoothing rate v_s of the Coulomb
+/// friction term: below about one motor rpm a gearhead's friction is not yet its sliding value.
+pub const DEFAULT_FRICTION_SMOOTHING_RPM: f64 = 1.0;
 
 /// One PRRR chain.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -157,6 +177,26 @@ pub struct Actuator {
     pub velocity_max: f64,
     /// Joint acceleration limit (rad/s² or m/s²), +∞ when not given.
     pub acceleration_max: f64,
+    /// Coulomb friction current (A), 0 when not given.
+    pub coulomb: f64,
+    /// Viscous friction current per joint rate (A per rad/s or per m/s), 0 when not given.
+    pub viscous: f64,
+    /// Smoothing rate v_s of the Coulomb term (rad/s or m/s), > 0.
+    pub friction_smoothing: f64,
+}
+
+impl Actuator {
+    /// Whether this actuator has a friction term (coulomb or viscous non-zero).
+    pub fn has_friction(&self) -> bool {
+        self.coulomb != 0.0 || self.viscous != 0.0
+    }
+
+    /// Friction current (A) at joint rate `qd` (rad/s or m/s): coulomb·tanh(q̇/v_s) + viscous·q̇
+    /// (model/docs/MODEL.md §4).
+    #[inline]
+    pub fn friction_current(&self, qd: f64) -> f64 {
+        self.coulomb * (qd / self.friction_smoothing).tanh() + self.viscous * qd
+    }
 }
 
 /// Validated link body.
@@ -298,6 +338,23 @@ fn actuator(path: &str, a: &ActuatorSpec, prismatic: bool) -> Result<Actuator> {
     };
     let velocity_max = limit("velocity_max", a.velocity_max)?;
     let acceleration_max = limit("acceleration_max", a.acceleration_max)?;
+    let coulomb = match a.coulomb {
+        Some(c) => non_negative(&f("coulomb"), c)?,
+        None => 0.0,
+    };
+    let viscous = match a.viscous {
+        Some(c) => non_negative(&f("viscous"), c)?,
+        None => 0.0,
+    };
+    // one motor rpm at the joint: (2π/60 rad/s at the motor) / (N · to_rotor)
+    let friction_smoothing = match a.friction_smoothing {
+        Some(v) => positive(&f("friction_smoothing"), v)?,
+        None => {
+            DEFAULT_FRICTION_SMOOTHING_RPM * std::f64::consts::TAU
+                / 60.0
+                / (a.gear_ratio * to_rotor)
+        }
+    };
     Ok(Actuator {
         transmission,
         to_rotor,
@@ -310,6 +367,9 @@ fn actuator(path: &str, a: &ActuatorSpec, prismatic: bool) -> Result<Actuator> {
         current_peak: a.current_peak,
         velocity_max,
         acceleration_max,
+        coulomb,
+        viscous,
+        friction_smoothing,
     })
 }
 
@@ -431,6 +491,22 @@ impl Robot {
     pub fn from_json(text: &str) -> Result<Robot> {
         let spec: RobotSpec = crate::parse_document(Document::Robot, text)?;
         Robot::from_spec(spec)
+    }
+
+    /// Whether any actuator has a friction term (model/docs/MODEL.md §4).
+    pub fn has_friction(&self) -> bool {
+        self.chains
+            .iter()
+            .any(|c| c.revolute.has_friction() || c.prismatic.has_friction())
+    }
+
+    /// The actuator of input j (0..3: θ₁..θ₃, 3..6: ζ₁..ζ₃).
+    pub fn actuator(&self, j: usize) -> &Actuator {
+        if j < 3 {
+            &self.chains[j].revolute
+        } else {
+            &self.chains[j - 3].prismatic
+        }
     }
 
     /// The spec this robot was built from (for echoing and serialising).

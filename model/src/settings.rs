@@ -196,6 +196,11 @@ pub struct SettingsSpec {
     pub min_serial_sine: f64,
     /// Which currents are checked against the drive limits.
     pub current_check: CurrentCheck,
+    /// Whether the robot's friction currents (actuator `coulomb`, `viscous`;
+    /// model/docs/MODEL.md §4) are part of the checked and plotted currents (the plan's
+    /// `current_friction`). Default true; without friction in the robot it changes nothing.
+    /// φ6 is the paper's torque metric either way.
+    pub include_friction: bool,
     /// Direct global options.
     pub direct_global: DirectGlobalOptions,
     /// Local scheme options.
@@ -215,6 +220,7 @@ impl Default for SettingsSpec {
             max_condition: 1000.0,
             min_serial_sine: 1e-3,
             current_check: CurrentCheck::Total,
+            include_friction: true,
             direct_global: DirectGlobalOptions::default(),
             local: LocalOptions::default(),
             ddp: DdpOptions::default(),

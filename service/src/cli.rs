@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use rand::rngs::OsRng;
 use rand::RngCore;
+use redres_model::excitation::{excitation, ExcitationOptions};
+use redres_model::identify::{identify, Channel, Identification, IdentifyOptions, Recording};
 use redres_model::{evaluate, plan, ModelError, Plan, Robot, SolveControl, Strategy};
 use serde::Serialize;
 
@@ -76,6 +78,64 @@ pub enum Command {
         /// Where and how to write the plan.
         #[command(flatten)]
         output: OutputArgs,
+    },
+    /// Fit the robot's friction (and, with --inertial, its identifiable inertial parameters)
+    /// to execution records; write the calibrated robot (model/docs/MODEL.md §11).
+    Identify {
+        /// Robot description the records were planned with (JSON); default: the prototype.
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// An execution record to fit (JSON, as `GET /v1/jobs/{id}/executions` returns it: one
+        /// record or an array of them); repeatable.
+        #[arg(long, required = true)]
+        record: Vec<PathBuf>,
+        /// A record the fit does not see, to check the prediction on; repeatable.
+        #[arg(long)]
+        check: Vec<PathBuf>,
+        /// Also fit the inertial base parameters.
+        #[arg(long)]
+        inertial: bool,
+        /// Width of the window that differentiates the positions (s).
+        #[arg(long, default_value_t = 0.4)]
+        window: f64,
+        /// Where to write the calibrated robot (JSON).
+        #[arg(long)]
+        out: PathBuf,
+        /// Where to write the whole report (JSON: estimates, standard errors, condition
+        /// number, identifiability, residuals); a summary goes to stdout either way.
+        #[arg(long)]
+        report: Option<PathBuf>,
+    },
+    /// Design an excitation motion for identification: a task and its carriage motion that
+    /// excite every friction and inertial base parameter within every limit, at rest at both
+    /// ends. Plan it with `redres evaluate --task T --carriage C` (or `POST /v1/evaluate`).
+    Excitation {
+        /// Robot description (JSON); default: the prototype.
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Settings (JSON) whose limits the motion keeps; default: the defaults.
+        #[arg(long)]
+        settings: Option<PathBuf>,
+        /// Centre pose x,y,α (m, m, rad).
+        #[arg(
+            long,
+            default_value = "0.08,-0.08,0.05",
+            value_delimiter = ',',
+            num_args = 3
+        )]
+        center: Vec<f64>,
+        /// Duration (s).
+        #[arg(long, default_value_t = 3.0)]
+        duration: f64,
+        /// Seed of the candidates.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Where to write the task (JSON).
+        #[arg(long)]
+        task_out: PathBuf,
+        /// Where to write the carriage trajectory (JSON).
+        #[arg(long)]
+        carriage_out: PathBuf,
     },
     /// Run the HTTP planning service.
     Serve {
@@ -499,4 +559,215 @@ pub fn run_token_new(
             write_text(&format!("{token}\n"), None)
         }
     }
+}
+
+/// The records in one file: a stored execution record (`GET /v1/jobs/{id}/executions` item)
+/// or an array of them, as identification's [`Recording`]s.
+pub fn load_recordings(path: &Path) -> Result<Vec<Recording>, CliError> {
+    let file = path.display().to_string();
+    let bad = |field: Option<String>, message: String| {
+        CliError::Input(InputError {
+            file: file.clone(),
+            field,
+            message,
+        })
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(None, e.to_string()))?;
+    let v: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(None, format!("not JSON: {e}")))?;
+    let items = match v {
+        serde_json::Value::Array(a) => a,
+        other => vec![other],
+    };
+    items
+        .iter()
+        .enumerate()
+        .map(|(ri, item)| recording_of(item, &format!("{}#{ri}", path.display())))
+        .collect::<Result<Vec<_>, String>>()
+        .map_err(|m| bad(Some("samples".into()), m))
+}
+
+/// One execution record (JSON) as a [`Recording`] named by its id (or `fallback`).
+pub fn recording_of(item: &serde_json::Value, fallback: &str) -> Result<Recording, String> {
+    let name = item
+        .get("id")
+        .and_then(|v| v.as_str())
+        .unwrap_or(fallback)
+        .to_string();
+    let samples = item
+        .get("samples")
+        .ok_or_else(|| format!("{name}: no samples (an execution record has `samples`)"))?;
+    let drives: Vec<redres_api::DriveSamples> =
+        serde_json::from_value(samples.clone()).map_err(|e| format!("{name}: samples: {e}"))?;
+    let channels = drives
+        .into_iter()
+        .map(|d| {
+            let need = |what: &str, v: Option<Vec<f64>>| {
+                v.ok_or_else(|| format!("{name}: samples[input {}] has no {what}", d.input))
+            };
+            Ok(Channel {
+                input: d.input,
+                position: need("position", d.position.clone())?,
+                current: need("current", d.current.clone())?,
+                t: d.t,
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    Ok(Recording { name, channels })
+}
+
+/// A one-screen summary of an identification.
+pub fn identification_summary(id: &Identification) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "identified from {} rows, regressor condition number {:.1}",
+        id.rows, id.condition_number
+    );
+    for e in &id.estimates {
+        let _ = writeln!(
+            s,
+            "  {:<48} {:>12.5} ± {:<10.5} {}{}",
+            e.name,
+            e.estimate,
+            e.std_error,
+            e.unit,
+            if e.poorly_excited {
+                "  (poorly excited)"
+            } else {
+                ""
+            }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "current RMS residual per input θ1 θ2 θ3 ζ1 ζ2 ζ3 (A), before → after"
+    );
+    for r in &id.records {
+        let f = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:.4}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let _ = writeln!(
+            s,
+            "  {} ({}): {} → {}",
+            r.name,
+            if r.fitted { "fitted" } else { "check" },
+            f(&r.rms_before),
+            f(&r.rms_after)
+        );
+    }
+    for n in &id.notes {
+        let _ = writeln!(s, "note: {n}");
+    }
+    s
+}
+
+/// `redres identify`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_identify(
+    robot: Option<&Path>,
+    records: &[PathBuf],
+    check: &[PathBuf],
+    inertial: bool,
+    window: f64,
+    out: &Path,
+    report: Option<&Path>,
+) -> Result<(), CliError> {
+    let robot_v = input::load_robot(robot)?;
+    let mut fit = Vec::new();
+    for r in records {
+        fit.extend(load_recordings(r)?);
+    }
+    let mut unseen = Vec::new();
+    for r in check {
+        unseen.extend(load_recordings(r)?);
+    }
+    let opts = IdentifyOptions { inertial, window };
+    let id = identify(&robot_v, &fit, &unseen, &opts).map_err(|e| {
+        CliError::Input(InputError {
+            file: "--record".into(),
+            field: e.path(),
+            message: e.message(),
+        })
+    })?;
+    let write = |path: &Path, text: String| {
+        std::fs::write(path, text + "\n").map_err(|e| {
+            CliError::Input(InputError {
+                file: path.display().to_string(),
+                field: None,
+                message: format!("cannot write: {e}"),
+            })
+        })
+    };
+    write(
+        out,
+        serde_json::to_string_pretty(&id.robot).map_err(|e| CliError::Internal(e.to_string()))?,
+    )?;
+    if let Some(path) = report {
+        write(
+            path,
+            serde_json::to_string_pretty(&id).map_err(|e| CliError::Internal(e.to_string()))?,
+        )?;
+    }
+    print!("{}", identification_summary(&id));
+    Ok(())
+}
+
+/// `redres excitation`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_excitation(
+    robot: Option<&Path>,
+    settings: Option<&Path>,
+    center: &[f64],
+    duration: f64,
+    seed: u64,
+    task_out: &Path,
+    carriage_out: &Path,
+) -> Result<(), CliError> {
+    let robot_v = input::load_robot(robot)?;
+    let settings_v = input::load_settings(settings)?;
+    let opts = ExcitationOptions {
+        duration,
+        seed,
+        ..ExcitationOptions::default()
+    };
+    let c = [center[0], center[1], center[2]];
+    let e = excitation(&robot_v, &settings_v, c, &opts).map_err(|e| {
+        CliError::Input(InputError {
+            file: "--center".into(),
+            field: e.path(),
+            message: e.message(),
+        })
+    })?;
+    let carriage = serde_json::json!({"samples": {
+        "zeta": e.carriage.zeta,
+        "zeta_dot": e.carriage.zeta_dot,
+        "zeta_ddot": e.carriage.zeta_ddot,
+    }});
+    for (path, v) in [
+        (
+            task_out,
+            serde_json::to_value(&e.task).map_err(|e| CliError::Internal(e.to_string()))?,
+        ),
+        (carriage_out, carriage),
+    ] {
+        std::fs::write(path, v.to_string() + "\n").map_err(|err| {
+            CliError::Input(InputError {
+                file: path.display().to_string(),
+                field: None,
+                message: format!("cannot write: {err}"),
+            })
+        })?;
+    }
+    println!(
+        "excitation: {} samples, regressor condition number {:.1}, amplitude scale {:.3}",
+        e.carriage.zeta.len(),
+        e.condition_number,
+        e.scale
+    );
+    Ok(())
 }

@@ -237,14 +237,22 @@ impl<'r> Evaluator<'r> {
         } else {
             [0.0; 3]
         };
+        let zd = if self.actuation.is_redundant() {
+            *zd
+        } else {
+            [0.0; 3]
+        };
         acc.add(&s.phi, &s.torque[..self.inputs()]);
-        acc.add_currents(factors, &s.torque, &s.rates.theta_ddot, &zdd, self.inputs());
+        acc.add_currents(
+            factors,
+            &s.torque,
+            &s.rates.theta_dot,
+            &s.rates.theta_ddot,
+            &zd,
+            &zdd,
+            self.inputs(),
+        );
         if let Some(r) = rates {
-            let zd = if self.actuation.is_redundant() {
-                *zd
-            } else {
-                [0.0; 3]
-            };
             acc.add_rates(
                 r,
                 &s.rates.theta_dot,
@@ -322,10 +330,10 @@ impl<'r> Evaluator<'r> {
                     let phi: [f64; 5] = std::array::from_fn(|m| out.phi[m].0[l]);
                     let torque: [f64; 6] = std::array::from_fn(|j| out.torque[j].0[l]);
                     let tdd: [f64; 3] = std::array::from_fn(|i| out.theta_ddot[i].0[l]);
+                    let td: [f64; 3] = std::array::from_fn(|i| out.theta_dot[i].0[l]);
                     acc.add(&phi, &torque);
-                    acc.add_currents(&factors, &torque, &tdd, &zs[l].2, 6);
+                    acc.add_currents(&factors, &torque, &td, &tdd, &zs[l].1, &zs[l].2, 6);
                     if let Some(r) = &rates {
-                        let td: [f64; 3] = std::array::from_fn(|i| out.theta_dot[i].0[l]);
                         acc.add_rates(r, &td, &tdd, &zs[l].1, &zs[l].2, 6);
                     }
                 } else {
@@ -388,7 +396,9 @@ impl Evaluator<'_> {
         acc.add_currents(
             &CurrentFactors::new(self.robot, settings),
             &s.torque,
+            &s.rates.theta_dot,
             &s.rates.theta_ddot,
+            &zd,
             &zdd,
             ni,
         );
@@ -472,6 +482,9 @@ impl Score {
 struct CurrentFactors {
     mech: [f64; 6],
     rotor: [f64; 6],
+    /// The friction term of each input (its actuator), where `settings.include_friction` and
+    /// the robot has friction; else `None` and the pass adds nothing.
+    friction: Option<[crate::robot::Actuator; 6]>,
 }
 
 /// The drive limits of a sample's rates, per input: 1/velocity_max, 1/acceleration_max (0 where
@@ -505,6 +518,8 @@ impl CurrentFactors {
         let mut f = CurrentFactors {
             mech: [0.0; 6],
             rotor: [0.0; 6],
+            friction: (settings.include_friction && robot.has_friction())
+                .then(|| std::array::from_fn(|j| *robot.actuator(j))),
         };
         for i in 0..3 {
             let ch = &robot.chains[i];
@@ -562,11 +577,14 @@ impl CostSums {
     /// `f`), from its torques τ (N·m or N), θ̈ and ζ̈ (ζ̈ zero for the 3RRR), for the first
     /// `ni` inputs.
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn add_currents(
         &mut self,
         f: &CurrentFactors,
         torque: &[f64; 6],
+        theta_dot: &[f64; 3],
         theta_ddot: &[f64; 3],
+        zeta_dot: &[f64; 3],
         zeta_ddot: &[f64; 3],
         ni: usize,
     ) {
@@ -578,10 +596,31 @@ impl CostSums {
             zeta_ddot[1],
             zeta_ddot[2],
         ];
-        for j in 0..ni {
-            let i = torque[j] * f.mech[j] + qdd[j] * f.rotor[j];
-            self.peak[j] = self.peak[j].max(i.abs());
-            self.sq[j] += i * i;
+        match &f.friction {
+            None => {
+                for j in 0..ni {
+                    let i = torque[j] * f.mech[j] + qdd[j] * f.rotor[j];
+                    self.peak[j] = self.peak[j].max(i.abs());
+                    self.sq[j] += i * i;
+                }
+            }
+            Some(act) => {
+                let qd = [
+                    theta_dot[0],
+                    theta_dot[1],
+                    theta_dot[2],
+                    zeta_dot[0],
+                    zeta_dot[1],
+                    zeta_dot[2],
+                ];
+                for j in 0..ni {
+                    let i = torque[j] * f.mech[j]
+                        + qdd[j] * f.rotor[j]
+                        + act[j].friction_current(qd[j]);
+                    self.peak[j] = self.peak[j].max(i.abs());
+                    self.sq[j] += i * i;
+                }
+            }
         }
     }
 

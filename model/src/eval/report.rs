@@ -101,13 +101,28 @@ impl Totals {
                 }
             }
         }
+        // friction at this sample's joint rates, where the plan carries it (the same
+        // Actuator::friction_current as the cost pass)
+        if let Some(fr) = p.current_friction.as_mut() {
+            for j in 0..ni {
+                let qd = if j < 3 {
+                    s.rates.theta_dot[j]
+                } else {
+                    p.zeta_dot[k][j - 3]
+                };
+                fr[k][j] = robot.actuator(j).friction_current(qd);
+            }
+        }
         let total_too = settings.current_check == CurrentCheck::Total;
         for (j, (peak, sq)) in self.peak.iter_mut().zip(self.sq.iter_mut()).enumerate() {
-            let total = if total_too {
+            let mut total = if total_too {
                 s.current[j] + s.current_rotor[j]
             } else {
                 s.current[j]
             };
+            if let Some(fr) = &p.current_friction {
+                total += fr[k][j];
+            }
             if total.abs() > peak.0 {
                 *peak = (total.abs(), k);
             }
@@ -129,6 +144,9 @@ impl Evaluator<'_> {
     ) -> Plan {
         let n = task.len();
         let mut p = self.blank_plan(task, carriage, strategy);
+        if settings.include_friction && self.robot.has_friction() {
+            p.current_friction = Some(Rows::filled(n, self.inputs(), f64::NAN));
+        }
         let mut feasibility = Feasibility::new();
         let mut totals = Totals::new(self.inputs());
         let mut s = Sample::blank();
@@ -293,6 +311,7 @@ impl Evaluator<'_> {
             torque: Rows::filled(n, ni, f64::NAN),
             current: Rows::filled(n, ni, f64::NAN),
             current_rotor: Rows::filled(n, ni, f64::NAN),
+            current_friction: None,
             reference_zeta: None,
             solver: SolverReport::evaluated(0.0),
         }

@@ -13,6 +13,7 @@ mod ddp_alloc;
 mod ddp_qp;
 mod default_task;
 mod derivatives;
+mod identify;
 mod identities;
 mod lanes;
 mod limits;
