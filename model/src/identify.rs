@@ -123,10 +123,14 @@ pub struct RecordFit {
     pub fitted: bool,
     /// Samples compared (the window's edges left out).
     pub samples: usize,
-    /// RMS of measured − predicted current per input θ₁..ζ₃ (A), with the given robot.
+    /// RMS of measured − predicted current per input θ₁..ζ₃ (A), with the given robot; the
+    /// measured current low-passed as the positions are (the window's bandwidth).
     pub rms_before: Vec<f64>,
     /// The same with the calibrated robot (A).
     pub rms_after: Vec<f64>,
+    /// RMS of the measured current above that bandwidth, per input (A): noise, quantisation
+    /// and the loops' ringing, which no model of the mechanism predicts.
+    pub rms_high: Vec<f64>,
 }
 
 /// The result of [`identify`].
@@ -377,8 +381,12 @@ fn savitzky_golay(m: usize, h: f64) -> [Vec<f64>; 3] {
 /// A record made ready to fit: on a uniform grid, the window's edges left out.
 struct Prepared {
     name: String,
-    /// Per used sample: the joint state and the measured currents (A).
+    /// Per used sample: the joint state and the measured currents (A), both through the
+    /// window's low-pass.
     states: Vec<(JointState, [f64; 6])>,
+    /// Per input, RMS of the measured current less its low-passed value (A): the noise and
+    /// what the drives do above the window's bandwidth.
+    high: [f64; 6],
 }
 
 /// The record `r` (index `ri`) resampled on a uniform grid, with q̇, q̈ from the positions, or
@@ -495,6 +503,7 @@ fn prepare(robot: &Robot, r: &Recording, ri: usize, window: f64) -> Result<Prepa
     let [w0, w1, w2] = savitzky_golay(m, dt);
     let mut states = Vec::with_capacity(used);
     let mut peak_rate = [0.0_f64; 6];
+    let mut raw_sq = [0.0_f64; 6];
     for k in m..n - m {
         let mut js = JointState::default();
         let mut i = [0.0; 6];
@@ -504,7 +513,14 @@ fn prepare(robot: &Robot, r: &Recording, ri: usize, window: f64) -> Result<Prepa
             js.q[j] = dot(&w0);
             js.qd[j] = dot(&w1);
             js.qdd[j] = dot(&w2);
-            i[j] = cur[j][k];
+            // the current through the same low-pass as the positions (parallel filtering):
+            // the model relates them at the window's bandwidth, not at the loop's ringing
+            i[j] = w0
+                .iter()
+                .zip(&cur[j][k - m..=k + m])
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+            raw_sq[j] += (cur[j][k] - i[j]).powi(2);
             peak_rate[j] = peak_rate[j].max(js.qd[j].abs());
         }
         states.push((js, i));
@@ -523,9 +539,11 @@ fn prepare(robot: &Robot, r: &Recording, ri: usize, window: f64) -> Result<Prepa
             ));
         }
     }
+    let high = raw_sq.map(|s| (s / used as f64).sqrt());
     Ok(Prepared {
         name: r.name.clone(),
         states,
+        high,
     })
 }
 
@@ -551,6 +569,19 @@ fn machine_states(robot: &Robot, p: &Prepared, ri: usize) -> Result<Vec<MachineS
         out.push(m);
     }
     Ok(out)
+}
+
+/// [`machine_state`] from `guess` where given, else (or where that fails) from the origin
+/// and a coarse grid of poses: for a caller that may lose the assembly (a simulator whose axes
+/// move independently).
+pub fn machine_state_near(
+    robot: &Robot,
+    js: &JointState,
+    guess: Option<[f64; 3]>,
+) -> Option<MachineState> {
+    guess
+        .and_then(|g| machine_state(robot, js, &g))
+        .or_else(|| start_guesses(robot).find_map(|g| machine_state(robot, js, &g)))
 }
 
 /// Poses to start the first forward kinematics from: the origin, then a coarse grid.
@@ -962,6 +993,7 @@ pub fn identify(
             samples: p.states.len(),
             rms_before: sq[0].iter().map(|s| (s / n).sqrt()).collect(),
             rms_after: sq[1].iter().map(|s| (s / n).sqrt()).collect(),
+            rms_high: p.high.to_vec(),
         });
     }
     Ok(Identification {

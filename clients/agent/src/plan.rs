@@ -24,7 +24,8 @@ pub struct Plan {
     pub zeta_dot: Vec<[f64; 3]>,
     /// ζ̈, m/s².
     pub zeta_ddot: Vec<[f64; 3]>,
-    /// Predicted motor current, mechanism + rotor parts, A (θ1..θ3, ζ1..ζ3; zeros if absent).
+    /// Predicted motor current, mechanism + rotor + friction parts, A (θ1..θ3, ζ1..ζ3; zeros
+    /// if absent).
     pub current: Vec<[f64; 6]>,
     /// The plan's own `feasible` flag (absent = true).
     pub feasible: bool,
@@ -108,12 +109,15 @@ impl Plan {
         }
         let mech = currents(v, "current", n)?;
         let rotor = currents(v, "current_rotor", n)?;
+        // present when the planning robot has friction (model/docs/MODEL.md §4)
+        let friction = currents(v, "current_friction", n)?;
         let current = (0..n)
             .map(|k| {
                 let mut c = [0.0; 6];
                 for (j, cj) in c.iter_mut().enumerate() {
                     *cj = mech.as_ref().map_or(0.0, |m| m[k][j])
-                        + rotor.as_ref().map_or(0.0, |r| r[k][j]);
+                        + rotor.as_ref().map_or(0.0, |r| r[k][j])
+                        + friction.as_ref().map_or(0.0, |f| f[k][j]);
                 }
                 c
             })

@@ -12,6 +12,9 @@ pub enum Error {
     /// A commissioning specification that cannot be parsed (binary's `--commission`).
     #[error("bad commissioning spec {0:?}: {1}")]
     BadCommission(String, String),
+    /// A robot document (`--robot`) or mechanism option that cannot be used.
+    #[error("bad robot {0}: {1}")]
+    BadRobot(String, String),
     /// I/O (listening socket, SDO log file).
     #[error("i/o: {0}")]
     Io(#[from] std::io::Error),

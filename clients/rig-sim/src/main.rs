@@ -38,6 +38,26 @@ struct Args {
     /// still, clients connecting and gone) to FILE, one JSON object per line.
     #[arg(long, value_name = "FILE")]
     event_log: Option<std::path::PathBuf>,
+    /// The true robot (a redres robot document, JSON): each drive's current actual is then the
+    /// current this 3PRRR needs along the actual motion (inverse dynamics of the whole machine
+    /// plus its friction), with --current-noise; the axes start at its assembled pose --home.
+    #[arg(long, value_name = "TRUE.json")]
+    robot: Option<std::path::PathBuf>,
+    /// Standard deviation of the current measurement noise (A), with --robot.
+    #[arg(long, default_value_t = 0.01, requires = "robot")]
+    current_noise: f64,
+    /// Seed of the current noise, with --robot.
+    #[arg(long, default_value_t = 1, requires = "robot")]
+    noise_seed: u64,
+    /// The platform pose x,y,α (m, m, rad) the mechanism stands at on start, with --robot.
+    #[arg(
+        long,
+        default_value = "0.08,0,0",
+        value_delimiter = ',',
+        num_args = 3,
+        requires = "robot"
+    )]
+    home: Vec<f64>,
 }
 
 /// Parses `NODE:PULSES[:TYPE]`, checking the ranges the drive would (EDS \[2210\]).
@@ -85,7 +105,33 @@ async fn main() -> Result<(), Error> {
         .with_writer(std::io::stderr)
         .init();
     let args = Args::parse();
-    let mut rig = Rig::six_axes();
+    let mut rig = match &args.robot {
+        None => Rig::six_axes(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| Error::BadRobot(path.display().to_string(), e.to_string()))?;
+            let robot = redres_model::Robot::from_json(&text)
+                .map_err(|e| Error::BadRobot(path.display().to_string(), e.to_string()))?;
+            if !(args.current_noise.is_finite() && args.current_noise >= 0.0) {
+                return Err(Error::BadRobot(
+                    "--current-noise".into(),
+                    format!("{} must be a number ≥ 0 (A)", args.current_noise),
+                ));
+            }
+            let mech = redres_rig_sim::mechanism::Mechanism::new(
+                robot,
+                args.current_noise,
+                args.noise_seed,
+            );
+            let home = [args.home[0], args.home[1], args.home[2]];
+            Rig::with_mechanism(mech, home).ok_or_else(|| {
+                Error::BadRobot(
+                    "--home".into(),
+                    format!("the pose {home:?} does not assemble the robot"),
+                )
+            })?
+        }
+    };
     if args.commissioned {
         rig.commission_all();
     }

@@ -25,6 +25,11 @@ pub struct MotorParams {
     pub bandwidth_hz: f64,
     /// Damping ratio of the position loop.
     pub damping: f64,
+    /// Whether the loop feeds the demand's velocity and acceleration forward. Without them the
+    /// loop (a PD on position) low-passes the demand: the PVT records' whole-rpm velocities and
+    /// whole-qc positions make the demand's velocity swing by ±1 motor rpm within each 5 ms
+    /// segment (≈ 40 rad/s² at the motor), which a mechanism's currents would otherwise show.
+    pub feedforward: bool,
 }
 
 impl Default for MotorParams {
@@ -40,6 +45,7 @@ impl Default for MotorParams {
             viscous: 1.0e-5,
             bandwidth_hz: 30.0,
             damping: 0.9,
+            feedforward: true,
         }
     }
 }
@@ -57,6 +63,11 @@ pub struct Motor {
     current: f64,
     /// External load torque, N·m (fault injection: a brake).
     pub load_torque: f64,
+    /// Mean shaft acceleration over the last millisecond, rad/s².
+    accel: f64,
+    /// The current the drive reports instead of this motor's own (A): the mechanism's, where a
+    /// [`crate::mechanism::Mechanism`] drives the rig's currents.
+    pub reported_current: Option<f64>,
 }
 
 impl Motor {
@@ -69,6 +80,8 @@ impl Motor {
             speed: 0.0,
             current: 0.0,
             load_torque: 0.0,
+            accel: 0.0,
+            reported_current: None,
         }
     }
     fn qc_per_rad(&self) -> f64 {
@@ -86,9 +99,14 @@ impl Motor {
     pub fn rpm(&self) -> f64 {
         self.speed * 60.0 / TAU
     }
-    /// Last motor current, A.
+    /// The drive's current actual (A): the mechanism's where one is set, else this motor's own.
     pub fn current(&self) -> f64 {
-        self.current
+        self.reported_current.unwrap_or(self.current)
+    }
+    /// Shaft angle (rad), speed (rad/s) and mean acceleration over the last millisecond
+    /// (rad/s²).
+    pub fn shaft(&self) -> (f64, f64, f64) {
+        (self.angle, self.speed, self.accel)
     }
 
     /// Advances 1 ms. `demand` = Some((position qc, velocity qc/ms, acceleration qc/ms²)) for
@@ -104,6 +122,7 @@ impl Motor {
         let kt = self.p.torque_constant;
         let kp = j * wn * wn / kt;
         let kd = 2.0 * self.p.damping * wn * j / kt;
+        let speed0 = self.speed;
         for step in 0..N {
             let i = match demand {
                 Some((pe, ve, ae)) => {
@@ -112,6 +131,11 @@ impl Motor {
                     let (pd, vd, ad) =
                         (pe - ve * back + 0.5 * ae * back * back, ve - ae * back, ae);
                     let (pd, vd, ad) = (pd / k, vd * 1000.0 / k, ad * 1e6 / k);
+                    let (vd, ad) = if self.p.feedforward {
+                        (vd, ad)
+                    } else {
+                        (0.0, 0.0)
+                    };
                     let ff = (j * ad
                         + self.p.viscous * vd
                         + self.p.coulomb * vd.signum() * f64::from(vd.abs() > 1e-6))
@@ -140,5 +164,6 @@ impl Motor {
             }
             self.angle += self.speed * dt;
         }
+        self.accel = (self.speed - speed0) / 1e-3;
     }
 }

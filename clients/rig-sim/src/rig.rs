@@ -95,6 +95,8 @@ pub struct Rig {
     sdo_sink: Option<SdoSink>,
     event_sink: Option<SdoSink>,
     watch: Vec<Watch>,
+    /// The true mechanism behind the drives' currents, when the rig has one.
+    mechanism: Option<crate::mechanism::Mechanism>,
 }
 
 /// What the event log compares from one drive cycle to the next, per node.
@@ -190,7 +192,33 @@ impl Rig {
             sdo_sink: None,
             event_sink: None,
             watch: Vec::new(),
+            mechanism: None,
         }
+    }
+
+    /// Nodes 1..=6 (θ₁, θ₂, θ₃, ζ₁, ζ₂, ζ₃) with default motor parameters, factory-fresh,
+    /// whose currents come from `mechanism` ([`crate::mechanism`]), the axes standing at its
+    /// assembled configuration at platform pose `home` (m, m, rad) with the carriages at their
+    /// `zeta_lock`. None where that pose does not assemble the mechanism.
+    pub fn with_mechanism(mechanism: crate::mechanism::Mechanism, home: [f64; 3]) -> Option<Self> {
+        let angles = mechanism.home(home)?;
+        let mut rig = Self::new(
+            (1..=6u8)
+                .map(|id| {
+                    let j = id as usize - 1;
+                    let p = mechanism.motor_params(j);
+                    let qc = angles[j] * p.counts_per_rev / std::f64::consts::TAU;
+                    (id, p, qc)
+                })
+                .collect(),
+        );
+        rig.mechanism = Some(mechanism);
+        Some(rig)
+    }
+
+    /// The mechanism behind the currents, if any (tests read its counters).
+    pub fn mechanism(&self) -> Option<&crate::mechanism::Mechanism> {
+        self.mechanism.as_ref()
     }
 
     /// Writes the rig's own events to `sink`, one JSON object per line with `t_ms` (bus time
@@ -379,6 +407,15 @@ impl Rig {
         let mut out = Vec::new();
         for n in self.nodes.iter_mut() {
             n.tick(now, &mut out);
+        }
+        // the currents the next SYNC latches: the mechanism's along this cycle's motion
+        if let (Some(m), true) = (self.mechanism.as_mut(), self.nodes.len() == 6) {
+            let shafts: [(f64, f64, f64); 6] =
+                std::array::from_fn(|j| self.nodes[j].drive.motor.shaft());
+            let currents = m.currents(&shafts);
+            for (j, n) in self.nodes.iter_mut().enumerate() {
+                n.drive.motor.reported_current = currents.map(|i| i[j]);
+            }
         }
         self.drain_sdo_logs();
         self.watch_events(now);
