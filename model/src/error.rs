@@ -56,6 +56,14 @@ impl Document {
     /// `field` prefixed with this document's name: `robot.chains[1].l2`, `carriage` for `""`.
     pub fn path(self, field: &str) -> String {
         let doc = self.as_str();
+        if self == Document::Record {
+            // identification's input is the request itself (`records[0].samples…`)
+            return if field.is_empty() {
+                "records".into()
+            } else {
+                field.to_string()
+            };
+        }
         if field.is_empty() {
             doc.to_string()
         } else if field.starts_with('[') {

@@ -131,6 +131,10 @@ pub struct RecordFit {
     /// RMS of the measured current above that bandwidth, per input (A): noise, quantisation
     /// and the loops' ringing, which no model of the mechanism predicts.
     pub rms_high: Vec<f64>,
+    /// RMS of the measured current as recorded less the calibrated robot's prediction at each
+    /// sample (neither low-passed), per input (A): what an overlay of the two shows; at best
+    /// the noise.
+    pub rms_after_raw: Vec<f64>,
 }
 
 /// The result of [`identify`].
@@ -139,7 +143,6 @@ pub struct RecordFit {
 pub struct Identification {
     /// The calibrated robot document: the given one with the fitted friction and, with
     /// `inertial` (and when physical), the inertial parameters.
-    #[cfg_attr(feature = "openapi", schema(value_type = Object))]
     pub robot: RobotSpec,
     /// Every fitted parameter: friction per actuator, then the inertial base parameters.
     pub estimates: Vec<Estimate>,
@@ -381,12 +384,32 @@ fn savitzky_golay(m: usize, h: f64) -> [Vec<f64>; 3] {
 /// A record made ready to fit: on a uniform grid, the window's edges left out.
 struct Prepared {
     name: String,
-    /// Per used sample: the joint state and the measured currents (A), both through the
-    /// window's low-pass.
+    /// Per sample with a whole window: the joint state (the window's fit) and the measured
+    /// currents (A).
     states: Vec<(JointState, [f64; 6])>,
-    /// Per input, RMS of the measured current less its low-passed value (A): the noise and
-    /// what the drives do above the window's bandwidth.
-    high: [f64; 6],
+    /// The window's low-pass (the fit's value weights), 2m+1 long: the regressor and the
+    /// current go through it alike before the fit (parallel filtering).
+    lowpass: Vec<f64>,
+    /// Half the window, samples.
+    m: usize,
+}
+
+impl Prepared {
+    /// `x` (one value per state) through the low-pass: samples m..len−m of the states.
+    fn filter<const N: usize>(&self, x: &[[f64; N]]) -> Vec<[f64; N]> {
+        let m = self.m;
+        (m..x.len().saturating_sub(m))
+            .map(|k| {
+                let mut out = [0.0; N];
+                for (w, row) in self.lowpass.iter().zip(&x[k - m..=k + m]) {
+                    for c in 0..N {
+                        out[c] += w * row[c];
+                    }
+                }
+                out
+            })
+            .collect()
+    }
 }
 
 /// The record `r` (index `ri`) resampled on a uniform grid, with q̇, q̈ from the positions, or
@@ -468,7 +491,8 @@ fn prepare(robot: &Robot, r: &Recording, ri: usize, window: f64) -> Result<Prepa
     } else {
         0
     };
-    let used = n.saturating_sub(2 * m);
+    // one window for the derivatives, one more for the low-pass of the fit
+    let used = n.saturating_sub(4 * m);
     if used < MIN_SAMPLES || (used as f64) * dt < MIN_DURATION {
         return Err(bad(
             "samples[].t".into(),
@@ -501,9 +525,8 @@ fn prepare(robot: &Robot, r: &Recording, ri: usize, window: f64) -> Result<Prepa
     let pos: Vec<Vec<f64>> = cs.iter().map(|c| grid(c, &c.position)).collect();
     let cur: Vec<Vec<f64>> = cs.iter().map(|c| grid(c, &c.current)).collect();
     let [w0, w1, w2] = savitzky_golay(m, dt);
-    let mut states = Vec::with_capacity(used);
+    let mut states = Vec::with_capacity(n - 2 * m);
     let mut peak_rate = [0.0_f64; 6];
-    let mut raw_sq = [0.0_f64; 6];
     for k in m..n - m {
         let mut js = JointState::default();
         let mut i = [0.0; 6];
@@ -513,14 +536,7 @@ fn prepare(robot: &Robot, r: &Recording, ri: usize, window: f64) -> Result<Prepa
             js.q[j] = dot(&w0);
             js.qd[j] = dot(&w1);
             js.qdd[j] = dot(&w2);
-            // the current through the same low-pass as the positions (parallel filtering):
-            // the model relates them at the window's bandwidth, not at the loop's ringing
-            i[j] = w0
-                .iter()
-                .zip(&cur[j][k - m..=k + m])
-                .map(|(a, b)| a * b)
-                .sum::<f64>();
-            raw_sq[j] += (cur[j][k] - i[j]).powi(2);
+            i[j] = cur[j][k];
             peak_rate[j] = peak_rate[j].max(js.qd[j].abs());
         }
         states.push((js, i));
@@ -539,11 +555,11 @@ fn prepare(robot: &Robot, r: &Recording, ri: usize, window: f64) -> Result<Prepa
             ));
         }
     }
-    let high = raw_sq.map(|s| (s / used as f64).sqrt());
     Ok(Prepared {
         name: r.name.clone(),
         states,
-        high,
+        lowpass: w0,
+        m,
     })
 }
 
@@ -809,16 +825,20 @@ pub fn identify(
     });
     let nb = structure.as_ref().map_or(0, |s| s.independent.len());
     let ncol = 12 + nb;
+    // per input and sample the regressor row and the measured less the known current, then
+    // both through the window's low-pass (parallel filtering)
+    const W: usize = 12 + INERTIAL + 1;
     let mut rows: Vec<(usize, Vec<f64>, f64)> = Vec::new();
     for (p, ms, fitted) in &prepared {
         if !fitted {
             continue;
         }
+        let mut per_input: [Vec<[f64; W]>; 6] = std::array::from_fn(|_| Vec::new());
         for ((js, meas), m) in p.states.iter().zip(ms) {
             let y_in = basis.as_ref().map(|b| b.columns(m));
-            for j in 0..6 {
+            for (j, seq) in per_input.iter_mut().enumerate() {
                 let act = robot.actuator(j);
-                let mut row = vec![0.0; ncol];
+                let mut row = [0.0; W];
                 row[2 * j] = (js.qd[j] / act.friction_smoothing).tanh();
                 row[2 * j + 1] = js.qd[j];
                 let known = match (&y_in, &structure) {
@@ -830,7 +850,13 @@ pub fn identify(
                     }
                     _ => m.sample.current[j] + m.sample.current_rotor[j],
                 };
-                rows.push((j, row, meas[j] - known));
+                row[W - 1] = meas[j] - known;
+                seq.push(row);
+            }
+        }
+        for (j, seq) in per_input.iter().enumerate() {
+            for f in p.filter(seq) {
+                rows.push((j, f[..ncol].to_vec(), f[W - 1]));
             }
         }
     }
@@ -975,25 +1001,40 @@ pub fn identify(
     let calibrated = Robot::from_spec(spec.clone())?;
     let mut records = Vec::with_capacity(prepared.len());
     for (p, ms, fitted) in &prepared {
-        let mut sq = [[0.0; 6]; 2];
+        // measured, predicted before and after, per sample; compared through the low-pass
+        let mut series: Vec<[f64; 18]> = Vec::with_capacity(p.states.len());
         for ((js, meas), m) in p.states.iter().zip(ms) {
             let before = predicted_currents(robot, m, &js.qd);
             let after = machine_state(&calibrated, js, &m.pose)
                 .map(|m2| predicted_currents(&calibrated, &m2, &js.qd))
                 .unwrap_or([f64::NAN; 6]);
+            let mut row = [0.0; 18];
+            row[..6].copy_from_slice(meas);
+            row[6..12].copy_from_slice(&before);
+            row[12..].copy_from_slice(&after);
+            series.push(row);
+        }
+        let filtered = p.filter(&series);
+        let mut sq = [[0.0; 6]; 4];
+        for (k, f) in filtered.iter().enumerate() {
+            let raw = &series[k + p.m];
             for j in 0..6 {
-                sq[0][j] += (meas[j] - before[j]).powi(2);
-                sq[1][j] += (meas[j] - after[j]).powi(2);
+                sq[0][j] += (f[j] - f[6 + j]).powi(2);
+                sq[1][j] += (f[j] - f[12 + j]).powi(2);
+                sq[2][j] += (raw[j] - f[j]).powi(2);
+                sq[3][j] += (raw[j] - raw[12 + j]).powi(2);
             }
         }
-        let n = p.states.len().max(1) as f64;
+        let n = filtered.len().max(1) as f64;
+        let rms = |v: &[f64; 6]| v.iter().map(|s| (s / n).sqrt()).collect();
         records.push(RecordFit {
             name: p.name.clone(),
             fitted: *fitted,
-            samples: p.states.len(),
-            rms_before: sq[0].iter().map(|s| (s / n).sqrt()).collect(),
-            rms_after: sq[1].iter().map(|s| (s / n).sqrt()).collect(),
-            rms_high: p.high.to_vec(),
+            samples: filtered.len(),
+            rms_before: rms(&sq[0]),
+            rms_after: rms(&sq[1]),
+            rms_high: rms(&sq[2]),
+            rms_after_raw: rms(&sq[3]),
         });
     }
     Ok(Identification {

@@ -318,6 +318,55 @@ pub struct EvaluateRequest {
     pub settings: Option<SettingsSpec>,
 }
 
+/// `POST /v1/identify`: fit a robot's friction (and inertial base parameters) to execution
+/// records (model/docs/MODEL.md §11).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "records": [{"id": "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12", "samples": [
+        {"input": 1, "t": [0.0, 0.005], "position": [0.52, 0.521], "current": [0.11, 0.12]}
+    ]}],
+    "inertial": true
+}))]
+pub struct IdentifyRequest {
+    /// The robot the records were planned with; absent = the default robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotSpec>,
+    /// The records to fit: stored execution records as `GET /v1/jobs/{id}/executions`
+    /// returns them (their `samples` with `t`, `position` and `current` of all six inputs).
+    #[schema(min_items = 1, max_items = 16)]
+    pub records: Vec<IdentifyRecord>,
+    /// Records the fit does not see, to check its prediction on.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schema(max_items = 16)]
+    pub check: Vec<IdentifyRecord>,
+    /// Also fit the identifiable inertial base parameters.
+    #[serde(default)]
+    pub inertial: bool,
+    /// Width of the window that differentiates the positions (s), > 0; default 0.4.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0.0)]
+    pub window: Option<f64>,
+}
+
+/// One record of [`IdentifyRequest`]: a stored execution record, of which `id` and `samples`
+/// are read (its other fields are ignored, so a record from `GET /v1/jobs/{id}/executions` goes
+/// in as it is).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[schema(example = json!({"id": "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12", "samples": [
+    {"input": 4, "t": [0.0, 0.005], "position": [0.0, 0.00001], "current": [0.3, 0.31]}
+]}))]
+pub struct IdentifyRecord {
+    /// A name for the report (the record's id).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub id: Option<String>,
+    /// Measured samples per drive.
+    pub samples: Vec<DriveSamples>,
+}
+
+/// Largest number of records (fitted or checked) in one `POST /v1/identify`.
+pub const MAX_IDENTIFY_RECORDS: usize = 16;
+
 /// `POST /v1/agent/lease`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]

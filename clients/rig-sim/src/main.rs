@@ -5,6 +5,10 @@
 //! `--commissioned` sets every drive for the rig's encoders (1024 pulses, sensor type 1);
 //! `--commission NODE:PULSES[:TYPE]` sets one drive to given values (repeatable, applied after
 //! `--commissioned`). `--sdo-log FILE` writes every SDO access the drives answer as JSON lines.
+//! `--robot TRUE.json` puts a 3PRRR behind the drives: their current actual is that robot's
+//! current along the actual motion, with `--current-noise` (A) of Gaussian noise, the axes
+//! starting at its pose `--home` (`redres_rig_sim::mechanism`). The robot may differ from the
+//! one the plans were made with: `redres identify` on the records recovers it.
 
 use clap::Parser;
 use redres_rig_sim::node::Commissioning;

@@ -354,8 +354,8 @@ fn identification_recovers_a_true_robot_and_predicts_an_unseen_motion() {
     }
     for r in &id.records {
         eprintln!(
-            "{} fitted={} before {:?} after {:?}",
-            r.name, r.fitted, r.rms_before, r.rms_after
+            "{} fitted={} before {:.4?} after {:.4?} after against the raw current {:.4?}",
+            r.name, r.fitted, r.rms_before, r.rms_after, r.rms_after_raw
         );
     }
     for n in &id.notes {
@@ -380,19 +380,21 @@ fn identification_recovers_a_true_robot_and_predicts_an_unseen_motion() {
             );
         }
     }
-    // on the unseen motion the calibrated robot predicts the carriages' currents to within
-    // 1.5× the noise; the revolute inputs to within 2× (their θ̈ from 4096-qc encoders at 5 ms
-    // is the limit: model/docs/MODEL.md §11), and every input far better than before
+    // on the unseen motion the calibrated robot's prediction against the current as measured
+    // (neither low-passed): the carriages within 1.5× the noise, the revolute inputs within 2×
+    // (1.3–1.7× measured: their θ̈ from 4096-qc encoders at 5 ms, model/docs/MODEL.md §11);
+    // at the window's bandwidth every input at a twentieth of the given robot's error or less
     let unseen = id.records.iter().find(|r| !r.fitted).unwrap();
     for j in 0..6 {
         let bar = if j < 3 { 2.0 } else { 1.5 };
         assert!(
-            unseen.rms_after[j] <= bar * NOISE,
-            "input {j}: RMS {} after (before {})",
+            unseen.rms_after_raw[j] <= bar * NOISE,
+            "input {j}: RMS {} against the measurement after (low-passed: {} after, {} before)",
+            unseen.rms_after_raw[j],
             unseen.rms_after[j],
             unseen.rms_before[j]
         );
-        assert!(unseen.rms_after[j] < 0.2 * unseen.rms_before[j]);
+        assert!(unseen.rms_after[j] < 0.05 * unseen.rms_before[j]);
     }
     // the calibrated document is a valid robot with the fitted friction
     let cal = Robot::from_spec(id.robot.clone()).unwrap();

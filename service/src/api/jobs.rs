@@ -15,7 +15,8 @@ use axum::response::{IntoResponse, Response};
 use axum::Json;
 use redres_api::plan_csv::plan_csv;
 use redres_api::{
-    Accepted, EvaluateRequest, Job, JobList, JobStatus, RobotSpec, SubmitJob, TEXT_CSV,
+    Accepted, EvaluateRequest, IdentifyRequest, Job, JobList, JobStatus, RobotSpec, SubmitJob,
+    TEXT_CSV,
 };
 
 use super::extract::{
@@ -24,8 +25,8 @@ use super::extract::{
 };
 use super::problem::ApiError;
 use super::responses::{
-    AuthProblems, CancelJobProblems, EvaluateProblems, ListProblems, ReadJobProblems,
-    ReadPlanProblems, SubmitJobProblems,
+    AuthProblems, CancelJobProblems, EvaluateProblems, IdentifyProblems, ListProblems,
+    ReadJobProblems, ReadPlanProblems, SubmitJobProblems,
 };
 use super::{accepted_at, json_text};
 use crate::application::Jobs;
@@ -300,6 +301,24 @@ pub async fn evaluate(
     JsonBody(req): JsonBody<EvaluateRequest>,
 ) -> Result<Response, ApiError> {
     Ok(json_text(jobs.evaluate(req).await?))
+}
+
+/// Identify a robot's friction (and inertial base parameters) from execution records.
+#[utoipa::path(
+    post, path = "/v1/identify", tag = "plans",
+    request_body = IdentifyRequest,
+    responses(
+        (status = 200, description = "The calibrated robot and the report: each estimate with its standard error, the regressor's condition number, which inertial combinations are identifiable, the current residual per input before and after (model/docs/MODEL.md §11)", body = redres_model::identify::Identification),
+        IdentifyProblems,
+    ),
+    security(("bearer" = []))
+)]
+pub async fn identify(
+    State(jobs): State<Jobs>,
+    _caller: Planner,
+    JsonBody(req): JsonBody<IdentifyRequest>,
+) -> Result<Response, ApiError> {
+    Ok(json_text(jobs.identify(req).await?))
 }
 
 /// The service's default robot.

@@ -178,6 +178,7 @@ pub fn app(state: AppState) -> Router {
                 .layer(compression())
                 .layer(middleware::map_response(jobs::etag_per_coding)),
         )
+        .route("/v1/identify", post(jobs::identify))
         .route("/v1/robots/default", get(jobs::default_robot))
         .route("/v1/agent/lease", post(agent::agent_lease))
         .route("/v1/jobs/{id}/start", post(agent::start_execution))

@@ -47,7 +47,7 @@ impl Modify for BearerAuth {
     ),
     paths(
         jobs::submit_job, jobs::list_jobs, jobs::get_job, jobs::get_plan, jobs::get_request,
-        jobs::cancel_job, approval::approve_job, jobs::evaluate, jobs::default_robot,
+        jobs::cancel_job, approval::approve_job, jobs::evaluate, jobs::identify, jobs::default_robot,
         agent::agent_lease, agent::start_execution, agent::post_execution, agent::list_executions, operations::whoami,
         operations::healthz, operations::readyz, operations::metrics
     ),

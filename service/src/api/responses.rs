@@ -177,6 +177,10 @@ problems! {
     EvaluateProblems => [
         MALFORMED, INVALID_JOB, UNAUTHORIZED, NOT_PLANNER, TOO_LARGE, NOT_JSON, EVALUATE_BUSY,
     ];
+    /// `POST /v1/identify`.
+    IdentifyProblems => [
+        MALFORMED, INVALID_JOB, UNAUTHORIZED, NOT_PLANNER, TOO_LARGE, NOT_JSON, EVALUATE_BUSY,
+    ];
     /// The agent's lease.
     LeaseProblems => [MALFORMED, INVALID, UNAUTHORIZED, NOT_AGENT, NOT_JSON, STORE_DOWN];
     /// An execution record.

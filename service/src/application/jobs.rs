@@ -12,7 +12,8 @@ use std::time::Duration;
 
 use redres_api::{
     Approval, EvaluateRequest, Execution, ExecutionEvent, ExecutionReport, ExecutionStart,
-    ExecutionStatus, Job, JobStatus, StartRequest, SubmitJob,
+    ExecutionStatus, IdentifyRequest, Job, JobStatus, StartRequest, SubmitJob,
+    MAX_IDENTIFY_RECORDS,
 };
 use time::OffsetDateTime;
 use tokio::sync::Semaphore;
@@ -23,6 +24,7 @@ use super::{queue, AppError};
 use crate::config::Config;
 use crate::domain::agent::{check_report, check_rig};
 use crate::domain::jobs::{evaluate, validate_inputs, ValidJob};
+use crate::domain::FieldError;
 use crate::metrics::{Metrics, Snapshot};
 use crate::store::{
     AddedExecution, ApproveOutcome, CancelOutcome, Inserted, JobRecord, JobStore, ListQuery,
@@ -601,6 +603,48 @@ impl Jobs {
         })
         .await
         .map_err(|e| AppError::Internal(format!("evaluation task: {e}")))?
+    }
+
+    /// Identification at once (model/docs/MODEL.md §11): the report as JSON bytes. Takes an
+    /// evaluation slot as [`Self::evaluate`] does (a fit of a few records takes well under a
+    /// second); each record's inputs at most `max_evaluate_samples` samples.
+    pub async fn identify(&self, req: IdentifyRequest) -> Result<Vec<u8>, AppError> {
+        let n = req.records.len() + req.check.len();
+        if n > MAX_IDENTIFY_RECORDS {
+            return Err(AppError::Limit(FieldError {
+                field: "records".into(),
+                detail: format!(
+                    "records: {n} records (fitted and checked) is more than this service fits \
+                     at once ({MAX_IDENTIFY_RECORDS})"
+                ),
+            }));
+        }
+        let max = self.config.max_evaluate_samples;
+        for (which, list) in [("records", &req.records), ("check", &req.check)] {
+            for (i, r) in list.iter().enumerate() {
+                if let Some(d) = r.samples.iter().find(|d| d.t.len() > max) {
+                    return Err(AppError::Limit(FieldError {
+                        field: format!("{which}[{i}].samples"),
+                        detail: format!(
+                            "{which}[{i}].samples: input {} has {} samples, more than this \
+                             service accepts ({max}, max_evaluate_samples)",
+                            d.input,
+                            d.t.len()
+                        ),
+                    }));
+                }
+            }
+        }
+        let permit = self.eval_slots.clone().try_acquire_owned().map_err(|_| {
+            self.metrics.rejected("evaluate_busy");
+            AppError::Busy
+        })?;
+        tokio::task::spawn_blocking(move || -> Result<Vec<u8>, AppError> {
+            let _permit = permit;
+            Ok(crate::domain::jobs::identify(req)?)
+        })
+        .await
+        .map_err(|e| AppError::Internal(format!("identification task: {e}")))?
     }
 
     /// Readiness: the store answers, every worker thread is alive, not shutting down.

@@ -220,6 +220,82 @@ pub fn evaluate(inputs: &Inputs, carriage: &CarriageSpec) -> Result<Vec<u8>, Job
     plan_json(&plan).map_err(|e| JobError::Internal(e.to_string()))
 }
 
+/// `POST /v1/identify` on its request: the identification report as JSON bytes. Bad input
+/// (a robot field, a record without positions or currents, a record too poor to identify from)
+/// is an error naming the field as sent (`records[1].samples[input 5].current`).
+pub fn identify(req: redres_api::IdentifyRequest) -> Result<Vec<u8>, JobError> {
+    use redres_model::identify::{Channel, IdentifyOptions, Recording};
+    let robot = match req.robot {
+        Some(spec) => Robot::from_spec(spec)?,
+        None => Robot::default_prototype(),
+    };
+    let convert = |which: &str, list: &[redres_api::IdentifyRecord]| {
+        list.iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let channels = r
+                    .samples
+                    .iter()
+                    .map(|d| {
+                        let need = |what: &str, v: &Option<Vec<f64>>| {
+                            v.clone().ok_or_else(|| {
+                                JobError::Invalid(FieldError {
+                                    field: format!(
+                                        "{which}[{i}].samples[input {}].{what}",
+                                        d.input
+                                    ),
+                                    detail: format!(
+                                        "{which}[{i}].samples[input {}]: identification needs \
+                                         the measured {what}",
+                                        d.input
+                                    ),
+                                })
+                            })
+                        };
+                        Ok(Channel {
+                            input: d.input,
+                            t: d.t.clone(),
+                            position: need("position", &d.position)?,
+                            current: need("current", &d.current)?,
+                        })
+                    })
+                    .collect::<Result<Vec<_>, JobError>>()?;
+                Ok(Recording {
+                    name: r.id.clone().unwrap_or_else(|| format!("{which}[{i}]")),
+                    channels,
+                })
+            })
+            .collect::<Result<Vec<_>, JobError>>()
+    };
+    let fit = convert("records", &req.records)?;
+    let check = convert("check", &req.check)?;
+    let opts = IdentifyOptions {
+        inertial: req.inertial,
+        window: req.window.unwrap_or(IdentifyOptions::default().window),
+    };
+    // the model numbers checked records after the fitted ones
+    let id = redres_model::identify::identify(&robot, &fit, &check, &opts).map_err(|e| {
+        let e = JobError::from(e);
+        match e {
+            JobError::Invalid(mut f) if f.field.starts_with("records[") => {
+                if let Some(k) = f.field[8..]
+                    .split(']')
+                    .next()
+                    .and_then(|k| k.parse::<usize>().ok())
+                    .filter(|k| *k >= fit.len())
+                {
+                    let renamed = format!("check[{}]", k - fit.len());
+                    f.field = f.field.replacen(&format!("records[{k}]"), &renamed, 1);
+                    f.detail = f.detail.replacen(&format!("records[{k}]"), &renamed, 1);
+                }
+                JobError::Invalid(f)
+            }
+            other => other,
+        }
+    })?;
+    serde_json::to_vec(&id).map_err(|e| JobError::Internal(e.to_string()))
+}
+
 /// The JSON bytes of a plan, as `POST /v1/evaluate` answers it: serde_json's compact text, byte
 /// for byte, so every float round-trips exactly (written by [`json_text::to_vec`], which skips
 /// the float formatter for zeros). The buffer is sized for the plan up front, about 1 kB a

@@ -8,6 +8,7 @@ mod pg;
 
 mod cli;
 mod conventions;
+mod identify;
 mod identity_and_evaluate;
 mod openapi;
 mod process;

@@ -40,6 +40,12 @@ fn protected(id: &str) -> Vec<(&'static str, String, &'static str, Option<Value>
                 json!({"task": small_task(), "carriage": {"quintic": {"initial": [0,0,0], "final": [0,0,0]}}}),
             ),
         ),
+        (
+            "POST",
+            "/v1/identify".into(),
+            "planner",
+            Some(json!({"records": [{"samples": []}]})),
+        ),
         ("GET", "/v1/robots/default".into(), "reader", None),
         (
             "POST",

@@ -184,19 +184,25 @@ async fn plan_execute_identify_and_plan_again_on_a_rig_with_a_different_true_rob
             r.rms_high
         );
     }
-    // Coulomb within 20 % of the truth; the viscous terms are printed, not yet bounded: on
-    // this rig they come out 15–80 % high (model/docs/MODEL.md §11, "on the simulated rig")
+    // every Coulomb and viscous coefficient within 5 % of the truth (or 2 standard errors
+    // where the fit says it is poorly excited)
     for j in 0..6 {
-        let want = truth.actuator(j).coulomb;
-        let e = &id.estimates[2 * j];
-        assert!(e.name.ends_with("coulomb"));
-        assert!(
-            (e.estimate - want).abs() <= 0.2 * want,
-            "{}: {} ± {} vs true {want}",
-            e.name,
-            e.estimate,
-            e.std_error
-        );
+        let a = truth.actuator(j);
+        for (k, (what, want)) in [("coulomb", a.coulomb), ("viscous", a.viscous)]
+            .into_iter()
+            .enumerate()
+        {
+            let e = &id.estimates[2 * j + k];
+            assert!(e.name.ends_with(what));
+            let err = (e.estimate - want).abs();
+            assert!(
+                err <= 0.05 * want || (e.poorly_excited && err <= 2.0 * e.std_error),
+                "{}: {} ± {} vs true {want}",
+                e.name,
+                e.estimate,
+                e.std_error
+            );
+        }
     }
     // 4. the unseen plan: predicted along its measured motion...
     let unseen = id.records.iter().find(|r| !r.fitted).unwrap();
@@ -224,22 +230,22 @@ async fn plan_execute_identify_and_plan_again_on_a_rig_with_a_different_true_rob
     let after = plan_vs_measured(&p3_again, &r3);
     println!("unseen plan, plan trace vs measured: before {before:.4?} after {after:.4?}");
     for j in 0..6 {
-        // identification takes at least 70 % off the current error of the nominal robot on the
-        // unseen plan, along its measured motion and as the re-planned trace. (The bar,
-        // 1.5× the noise, is met on synthetic records, model/tests/it/identify.rs; here the
-        // residual is 0.04–0.10 A against 0.01 A of noise: model/docs/MODEL.md §11.)
+        // along the unseen plan's measured motion, at the identification's bandwidth: the
+        // carriages within 1.5× the noise, the revolute inputs within 4× (their currents ring
+        // at 200 Hz on this rig: `rms_high`, printed), every input under a sixth of the
+        // nominal robot's error
+        let bar = if j < 3 { 4.0 } else { 1.5 };
         assert!(
-            unseen.rms_after[j] < 0.3 * unseen.rms_before[j],
-            "input {j}: {} A after identification, {} before",
-            unseen.rms_after[j],
-            unseen.rms_before[j]
+            unseen.rms_after[j] <= bar * NOISE,
+            "input {j}: {} A after identification",
+            unseen.rms_after[j]
         );
+        assert!(unseen.rms_after[j] < 0.15 * unseen.rms_before[j]);
         // the re-planned trace against the raw measurement: on the carriages; on θ the raw
-        // current is dominated by what the axes do above the window's bandwidth
-        // (`rms_high`, printed), which no plan predicts
+        // current is dominated by what the axes do above that bandwidth
         if j >= 3 {
             assert!(
-                after[j] < 0.5 * before[j],
+                after[j] < 0.3 * before[j],
                 "input {j}: plan trace {after:?} vs {before:?}"
             );
         }
