@@ -998,6 +998,13 @@ pub fn identify(
             spec = s2;
         }
     }
+    // the document says what it is: plans and the review page show the name they used
+    let base = robot.name.clone().unwrap_or_else(|| "robot".into());
+    spec.name = Some(if base.ends_with("(calibrated)") {
+        base
+    } else {
+        format!("{base} (calibrated)")
+    });
     let calibrated = Robot::from_spec(spec.clone())?;
     let mut records = Vec::with_capacity(prepared.len());
     for (p, ms, fitted) in &prepared {

@@ -28,6 +28,7 @@ _ROWS = {
     "torque": None,
     "current": None,
     "current_rotor": None,
+    "current_friction": None,
 }
 
 # Scalars whose JSON null means −∞ (a cost or a mean that diverged), not "undefined".
@@ -105,7 +106,8 @@ class PlanArrays:
     """A plan with every per-sample field as a float ``numpy`` array (JSON ``null`` → NaN).
 
     Shapes: ``t`` (N+1,); ``pose``, ``theta``, ``zeta``, their derivatives and ``beta`` (N+1, 3);
-    ``torque``, ``current``, ``current_rotor`` (N+1, n) with n = 6 (θ1..θ3, ζ1..ζ3) or 3 for
+    ``torque``, ``current``, ``current_rotor`` and ``current_friction`` (N+1, n; the last (0, 0)
+    where the plan has no friction) with n = 6 (θ1..θ3, ζ1..ζ3) or 3 for
     ``non_redundant``. ``metrics`` maps each trace name (``phi1``..``phi5``, ``cond_j``, ``det_a``)
     to an (N+1,) array; ``summary`` holds the task aggregates (``max_current`` and ``rms_current``
     as (n,) arrays, ``max_cond_a`` and the means as floats). ``raw`` is the plan JSON as received,
@@ -130,6 +132,7 @@ class PlanArrays:
     torque: np.ndarray
     current: np.ndarray
     current_rotor: np.ndarray
+    current_friction: np.ndarray
     metrics: dict[str, np.ndarray]
     summary: dict[str, Any]
     phi6: float
@@ -183,8 +186,12 @@ class PlanArrays:
 
     @property
     def current_total(self) -> np.ndarray:
-        """Mechanism + rotor-inertia current (A), (N+1, n): what the drive supplies."""
-        return self.current + self.current_rotor
+        """Mechanism + rotor-inertia + friction current (A), (N+1, n): what the drive supplies
+        (friction where the robot has it, MODEL.md §4)."""
+        total = self.current + self.current_rotor
+        if self.current_friction.shape == total.shape:
+            total = total + self.current_friction
+        return total
 
     @property
     def max_current(self) -> np.ndarray:

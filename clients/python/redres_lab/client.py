@@ -35,6 +35,7 @@ from redres_client.api.jobs import list_jobs as _list_jobs
 from redres_client.api.jobs import submit_job as _submit_job
 from redres_client.api.plans import default_robot as _default_robot
 from redres_client.api.plans import evaluate as _evaluate
+from redres_client.api.plans import identify as _identify
 from redres_client.api.studies import cancel_study as _cancel_study
 from redres_client.api.studies import get_study as _get_study
 from redres_client.api.studies import study_results as _study_results
@@ -114,6 +115,12 @@ def _evaluate_body(task: Doc, carriage: Doc, settings: Doc | None, robot: Doc | 
     if robot is not None:
         body["robot"] = load_doc(robot, "robot")
     return body
+
+
+def _record_json(r: Any) -> dict[str, Any]:
+    """An execution record as ``POST /v1/identify`` takes it: its ``id`` and ``samples``."""
+    raw = getattr(r, "raw", None) or r
+    return {"id": raw.get("id"), "samples": raw["samples"]}
 
 
 def _check(resp: httpx.Response) -> httpx.Response:
@@ -390,6 +397,33 @@ class Redres(_Base):
         by ``r.executions(job_id)[-1].tracking(r.plan(job_id))``."""
         resp = self._send(_list_executions._get_kwargs(str(job_id)), retry_429=True)
         return [ExecutionArrays.from_json(e) for e in resp.json()["items"]]
+
+    def identify(
+        self,
+        records: list[Any],
+        robot: Doc | None = None,
+        check: list[Any] | None = None,
+        inertial: bool = False,
+        window: float | None = None,
+    ) -> dict[str, Any]:
+        """Fit the robot's friction (and with ``inertial`` its identifiable inertial base
+        parameters) to execution records (``ExecutionArrays`` from :meth:`executions`, or their
+        JSON), checking the prediction on the ``check`` records the fit does not see
+        (``POST /v1/identify``, MODEL.md §11). The answer's ``robot`` is the calibrated robot
+        document; ``estimates`` each fitted value with its standard error; ``records`` the
+        current residual per input before and after."""
+        body: dict[str, Any] = {
+            "records": [_record_json(r) for r in records],
+            "inertial": bool(inertial),
+        }
+        if check:
+            body["check"] = [_record_json(r) for r in check]
+        if robot is not None:
+            body["robot"] = load_doc(robot, "robot")
+        if window is not None:
+            body["window"] = float(window)
+        resp = self._send(_identify._get_kwargs(body=_Body(body)), retry_429=True)
+        return resp.json()
 
     # -- weight studies (JSON dicts: the shapes of clients/api/src/studies.rs) --------------------
     def submit_study(

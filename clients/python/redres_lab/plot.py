@@ -14,6 +14,7 @@ Angles are drawn in degrees, lengths in mm, and every axis says its unit.
     plot.joints(p); plot.carriages(p, robot); plot.metrics(p); plot.det_a(p)
     plot.torques_currents(p, robot); plot.snapshots(p, robot, times=[0, 0.65, 1.3])
     fig, table = plot.compare({"direct_global": p1, "two_stage": p2}, robot)
+    plot.current_overlay(record, {"nominal": p, "calibrated": p_cal})   # after redres identify
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ __all__ = [
     "carriages",
     "compare",
     "comparison_table",
+    "current_overlay",
     "currents",
     "det_a",
     "joints",
@@ -408,3 +410,38 @@ def compare(plans: Mapping[str, PlanArrays], robot: Any | None = None, *, title:
     fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), fontsize=9, frameon=False)
     fig.suptitle(title or "Strategies compared", fontsize=11)
     return fig, table
+
+
+def current_overlay(record: Any, predictions: Mapping[str, PlanArrays], *, title: str | None = None):
+    """Measured motor current of an execution record (an :class:`~redres_lab.ExecutionArrays`)
+    against the current each plan predicts for that motion (mechanism + rotor + friction), one
+    panel per input: the figure that shows what calibration (``Redres.identify``, MODEL.md §11)
+    changed, e.g. ``{"nominal robot": plan, "calibrated robot": plan_again}``. Each panel's
+    legend gives the RMS of measured − predicted (A) over the plan's span."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 3, figsize=(13, 6.2), sharex=True, squeeze=False)
+    styles = ("tab:red", "tab:blue", "tab:green", "tab:purple")
+    for j, name in enumerate(("θ1", "θ2", "θ3", "ζ1", "ζ2", "ζ3")):
+        ax = axes[j // 3, j % 3]
+        d = record.drives.get(name)
+        if d is None or d.current is None:
+            ax.set_visible(False)
+            continue
+        ax.plot(d.t, d.current, color="0.55", lw=0.8, label="measured")
+        for c, (label, p) in zip(styles, predictions.items()):
+            if p.n_inputs <= j:
+                continue
+            pred = p.current_total[:, j]
+            inside = (d.t >= p.t[0]) & (d.t <= p.t[-1])
+            at = np.interp(d.t[inside], p.t, pred)
+            rms = float(np.sqrt(np.mean((d.current[inside] - at) ** 2))) if inside.any() else float("nan")
+            ax.plot(p.t, pred, color=c, lw=1.4, label=f"{label} (RMS {rms:.3f} A)")
+        ax.set_title(f"input {j + 1} ({name})", fontsize=10, loc="left")
+        ax.set_ylabel("current i (A)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(**_LEGEND)
+        if j >= 3:
+            ax.set_xlabel("time t (s)")
+    fig.suptitle(title or "Predicted vs measured motor current", fontsize=11)
+    fig.tight_layout()
+    return fig

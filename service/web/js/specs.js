@@ -21,12 +21,23 @@ export const deg = (vals) => vals.map((v) => (isNum(v) ? v * RAD2DEG : null));
 
 export const col = (rows, j, scale = 1) => (rows || []).map((r) => (r && isNum(r[j]) ? r[j] * scale : null));
 
+// What the drive supplies: mechanism + rotor + friction (the last where the plan's robot has
+// friction, MODEL.md §4).
 export function totalCurrent(plan, j) {
   return plan.t.map((_, k) => {
     const a = plan.current && plan.current[k] ? plan.current[k][j] : null;
     const r = plan.current_rotor && plan.current_rotor[k] ? plan.current_rotor[k][j] : 0;
-    return isNum(a) ? a + (isNum(r) ? r : 0) : null;
+    const f = plan.current_friction && plan.current_friction[k] ? plan.current_friction[k][j] : 0;
+    return isNum(a) ? a + (isNum(r) ? r : 0) + (isNum(f) ? f : 0) : null;
   });
+}
+
+// The subtitle of a current plot: which parts it sums and the robot document the prediction
+// used (the job's own robot: a calibrated robot from `redres identify` says so by its name).
+export function currentSubtitle(plan, robot) {
+  const parts = plan.current_friction ? 'mechanism + rotor + friction' : 'mechanism + rotor';
+  const name = (robot && robot.name) || plan.robot_name;
+  return name ? `${parts}, predicted with robot “${name}”` : parts;
 }
 
 export function actuator(robot, j) {
@@ -104,7 +115,7 @@ export function planSpecs(bundle) {
       ...limitLines(peak, (i) => MOTOR_COLORS[js[i]], 'peak', '2 3', (v) => `peak ${fmt(Math.abs(v), 1)} A`),
     ];
     specs.push({
-      testid: `plot-currents-${kind}`, group: 'currents', title, subtitle: 'mechanism + rotor', yLabel: 'current (A)', series, hlines: hl,
+      testid: `plot-currents-${kind}`, group: 'currents', title, subtitle: currentSubtitle(plan, robot), yLabel: 'current (A)', series, hlines: hl,
       clampAbs: 2 * Math.max(...peak.filter(isNum), 0) || null, clampWhat: 'i', clampUnit: 'A',
       legend: [...series.filter((x) => x.legend !== false), ...measuredLegend, { label: 'continuous', color: '#b00020', dash: '8 4', width: 1.6 }, { label: 'peak', color: '#b00020', dash: '2 3', width: 1.6 }],
       note: present.length ? null : 'no carriage motors: 3RRR (ζ locked)',

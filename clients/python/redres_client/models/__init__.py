@@ -13,6 +13,7 @@ from .current_check import CurrentCheck
 from .ddp_options import DdpOptions
 from .direct_global_options import DirectGlobalOptions
 from .drive_samples import DriveSamples
+from .estimate import Estimate
 from .evaluate_request import EvaluateRequest
 from .execution import Execution
 from .execution_event import ExecutionEvent
@@ -23,6 +24,10 @@ from .execution_status import ExecutionStatus
 from .grid_design import GridDesign
 from .health import Health
 from .health_checks import HealthChecks
+from .identifiability import Identifiability
+from .identification import Identification
+from .identify_record import IdentifyRecord
+from .identify_request import IdentifyRequest
 from .job import Job
 from .job_error import JobError
 from .job_list import JobList
@@ -38,6 +43,7 @@ from .plan import Plan
 from .platform_spec import PlatformSpec
 from .problem import Problem
 from .quintic_carriage import QuinticCarriage
+from .record_fit import RecordFit
 from .robot_spec import RobotSpec
 from .settings import Settings
 from .solver_report import SolverReport
@@ -81,6 +87,7 @@ __all__ = (
     "DdpOptions",
     "DirectGlobalOptions",
     "DriveSamples",
+    "Estimate",
     "EvaluateRequest",
     "Execution",
     "ExecutionEvent",
@@ -91,6 +98,10 @@ __all__ = (
     "GridDesign",
     "Health",
     "HealthChecks",
+    "Identifiability",
+    "Identification",
+    "IdentifyRecord",
+    "IdentifyRequest",
     "Job",
     "JobError",
     "JobList",
@@ -106,6 +117,7 @@ __all__ = (
     "PlatformSpec",
     "Problem",
     "QuinticCarriage",
+    "RecordFit",
     "RobotSpec",
     "Settings",
     "SolverReport",

@@ -31,6 +31,16 @@ class ActuatorSpec:
             speed limit over the transmission), > 0; absent = no limit.
         acceleration_max (float | None | Unset): Largest joint acceleration |q̈| (rad/s² for θ, m/s² for ζ), > 0; absent
             = no limit.
+        coulomb (float | None | Unset): Coulomb friction as motor current (A), ≥ 0: the current term
+            coulomb·tanh(q̇/v_s)
+            (model/docs/MODEL.md §4); absent = 0.
+        viscous (float | None | Unset): Viscous friction as motor current per joint rate (A per rad/s for θ, A per m/s
+            for ζ),
+            ≥ 0: the current term viscous·q̇; absent = 0.
+        friction_smoothing (float | None | Unset): Smoothing rate v_s of the Coulomb term (rad/s for θ, m/s for ζ), > 0;
+            absent = the
+            joint rate of one motor revolution per minute, (2π/60)/(N·2π/K) for a screw,
+            (2π/60)/N for a revolute ([`DEFAULT_FRICTION_SMOOTHING_RPM`]).
     """
 
     gear_ratio: float
@@ -42,6 +52,9 @@ class ActuatorSpec:
     rotor_inertia: float | None | Unset = UNSET
     velocity_max: float | None | Unset = UNSET
     acceleration_max: float | None | Unset = UNSET
+    coulomb: float | None | Unset = UNSET
+    viscous: float | None | Unset = UNSET
+    friction_smoothing: float | None | Unset = UNSET
 
     def to_dict(self) -> dict[str, Any]:
         gear_ratio = self.gear_ratio
@@ -78,6 +91,24 @@ class ActuatorSpec:
         else:
             acceleration_max = self.acceleration_max
 
+        coulomb: float | None | Unset
+        if isinstance(self.coulomb, Unset):
+            coulomb = UNSET
+        else:
+            coulomb = self.coulomb
+
+        viscous: float | None | Unset
+        if isinstance(self.viscous, Unset):
+            viscous = UNSET
+        else:
+            viscous = self.viscous
+
+        friction_smoothing: float | None | Unset
+        if isinstance(self.friction_smoothing, Unset):
+            friction_smoothing = UNSET
+        else:
+            friction_smoothing = self.friction_smoothing
+
         field_dict: dict[str, Any] = {}
 
         field_dict.update(
@@ -97,6 +128,12 @@ class ActuatorSpec:
             field_dict["velocity_max"] = velocity_max
         if acceleration_max is not UNSET:
             field_dict["acceleration_max"] = acceleration_max
+        if coulomb is not UNSET:
+            field_dict["coulomb"] = coulomb
+        if viscous is not UNSET:
+            field_dict["viscous"] = viscous
+        if friction_smoothing is not UNSET:
+            field_dict["friction_smoothing"] = friction_smoothing
 
         return field_dict
 
@@ -149,6 +186,33 @@ class ActuatorSpec:
 
         acceleration_max = _parse_acceleration_max(d.pop("acceleration_max", UNSET))
 
+        def _parse_coulomb(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        coulomb = _parse_coulomb(d.pop("coulomb", UNSET))
+
+        def _parse_viscous(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        viscous = _parse_viscous(d.pop("viscous", UNSET))
+
+        def _parse_friction_smoothing(data: object) -> float | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            return cast(float | None | Unset, data)
+
+        friction_smoothing = _parse_friction_smoothing(d.pop("friction_smoothing", UNSET))
+
         actuator_spec = cls(
             gear_ratio=gear_ratio,
             efficiency=efficiency,
@@ -159,6 +223,9 @@ class ActuatorSpec:
             rotor_inertia=rotor_inertia,
             velocity_max=velocity_max,
             acceleration_max=acceleration_max,
+            coulomb=coulomb,
+            viscous=viscous,
+            friction_smoothing=friction_smoothing,
         )
 
         return actuator_spec

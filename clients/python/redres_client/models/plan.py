@@ -52,6 +52,11 @@ class Plan:
             solver (SolverReport): Solver report carried by every plan.
             robot_name (None | str | Unset): The robot's `name`, echoed.
             task_name (None | str | Unset): The task's `name`, echoed.
+            current_friction (list[list[float | None]] | None | Unset): Predicted friction currents coulomb·tanh(q̇/v_s) +
+                viscous·q̇ (A), `[N+1][n]`
+                (model/docs/MODEL.md §4); present when the robot has friction and
+                `settings.include_friction`. The checked current of a sample is `current` (+
+                `current_rotor` where `current_check` is `total`) + `current_friction`.
             reference_zeta (list[list[float]] | None | Unset): Two-stage only: the stage-1 reference ζᴿ (m), `[N+1][3]`.
     """
 
@@ -80,6 +85,7 @@ class Plan:
     solver: SolverReport
     robot_name: None | str | Unset = UNSET
     task_name: None | str | Unset = UNSET
+    current_friction: list[list[float | None]] | None | Unset = UNSET
     reference_zeta: list[list[float]] | None | Unset = UNSET
     additional_properties: dict[str, Any] = _attrs_field(init=False, factory=dict)
 
@@ -227,6 +233,23 @@ class Plan:
         else:
             task_name = self.task_name
 
+        current_friction: list[list[float | None]] | None | Unset
+        if isinstance(self.current_friction, Unset):
+            current_friction = UNSET
+        elif isinstance(self.current_friction, list):
+            current_friction = []
+            for current_friction_type_0_item_data in self.current_friction:
+                current_friction_type_0_item = []
+                for current_friction_type_0_item_item_data in current_friction_type_0_item_data:
+                    current_friction_type_0_item_item: float | None
+                    current_friction_type_0_item_item = current_friction_type_0_item_item_data
+                    current_friction_type_0_item.append(current_friction_type_0_item_item)
+
+                current_friction.append(current_friction_type_0_item)
+
+        else:
+            current_friction = self.current_friction
+
         reference_zeta: list[list[float]] | None | Unset
         if isinstance(self.reference_zeta, Unset):
             reference_zeta = UNSET
@@ -273,6 +296,8 @@ class Plan:
             field_dict["robot_name"] = robot_name
         if task_name is not UNSET:
             field_dict["task_name"] = task_name
+        if current_friction is not UNSET:
+            field_dict["current_friction"] = current_friction
         if reference_zeta is not UNSET:
             field_dict["reference_zeta"] = reference_zeta
 
@@ -507,6 +532,41 @@ class Plan:
 
         task_name = _parse_task_name(d.pop("task_name", UNSET))
 
+        def _parse_current_friction(data: object) -> list[list[float | None]] | None | Unset:
+            if data is None:
+                return data
+            if isinstance(data, Unset):
+                return data
+            try:
+                if not isinstance(data, list):
+                    raise TypeError()
+                current_friction_type_0 = []
+                _current_friction_type_0 = data
+                for current_friction_type_0_item_data in _current_friction_type_0:
+                    current_friction_type_0_item = []
+                    _current_friction_type_0_item = current_friction_type_0_item_data
+                    for current_friction_type_0_item_item_data in _current_friction_type_0_item:
+
+                        def _parse_current_friction_type_0_item_item(data: object) -> float | None:
+                            if data is None:
+                                return data
+                            return cast(float | None, data)
+
+                        current_friction_type_0_item_item = _parse_current_friction_type_0_item_item(
+                            current_friction_type_0_item_item_data
+                        )
+
+                        current_friction_type_0_item.append(current_friction_type_0_item_item)
+
+                    current_friction_type_0.append(current_friction_type_0_item)
+
+                return current_friction_type_0
+            except (TypeError, ValueError, AttributeError, KeyError):
+                pass
+            return cast(list[list[float | None]] | None | Unset, data)
+
+        current_friction = _parse_current_friction(d.pop("current_friction", UNSET))
+
         def _parse_reference_zeta(data: object) -> list[list[float]] | None | Unset:
             if data is None:
                 return data
@@ -555,6 +615,7 @@ class Plan:
             solver=solver,
             robot_name=robot_name,
             task_name=task_name,
+            current_friction=current_friction,
             reference_zeta=reference_zeta,
         )
 

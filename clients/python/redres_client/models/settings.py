@@ -25,9 +25,9 @@ class Settings:
     Example:
         {'c_a': 0.003, 'c_h': 25.0, 'c_j': 1e-05, 'c_r': 1.0, 'current_check': 'total', 'ddp': {'max_iterations': 100,
             'tolerance': 1e-12}, 'direct_global': {'coarse_stride': 4, 'generations': 40, 'max_evaluations': 1500,
-            'population': 24, 'seed': 1, 'tolerance': 1e-09}, 'local': {'gradient_step': 1e-05, 'initial_ascent_steps':
-            20000, 'max_step': 0.0002, 'max_substeps_per_sample': 32}, 'max_condition': 1000.0, 'min_serial_sine': 0.001,
-            'weights': {'c1': 0.02, 'c2': 0.95, 'c3': 0.01, 'c4': 0.005, 'c5': 0.01, 'c6': 0.005}}
+            'population': 24, 'seed': 1, 'tolerance': 1e-09}, 'include_friction': True, 'local': {'gradient_step': 1e-05,
+            'initial_ascent_steps': 20000, 'max_step': 0.0002, 'max_substeps_per_sample': 32}, 'max_condition': 1000.0,
+            'min_serial_sine': 0.001, 'weights': {'c1': 0.02, 'c2': 0.95, 'c3': 0.01, 'c4': 0.005, 'c5': 0.01, 'c6': 0.005}}
 
     Attributes:
         weights (Weights | Unset): Weights c1..c6 of the aggregated cost φ = Σ c_k φ_k. Example: {'c1': 0.02, 'c2':
@@ -41,6 +41,10 @@ class Settings:
         min_serial_sine (float | Unset): |sin(βᵢ − θᵢ)| below which a sample counts as serial-singular, in [0, 1).
             Default: 0.001.
         current_check (CurrentCheck | Unset): Which currents are checked against the drives' limits.
+        include_friction (bool | Unset): Whether the robot's friction currents (actuator `coulomb`, `viscous`;
+            model/docs/MODEL.md §4) are part of the checked and plotted currents (the plan's
+            `current_friction`). Default true; without friction in the robot it changes nothing.
+            φ6 is the paper's torque metric either way. Default: True.
         direct_global (DirectGlobalOptions | Unset): Options of the direct global strategy (global search, then local
             refinement). Example: {'coarse_stride': 4, 'generations': 40, 'max_evaluations': 1500, 'population': 24, 'seed':
             1, 'tolerance': 1e-09}.
@@ -59,6 +63,7 @@ class Settings:
     max_condition: float | Unset = 1000.0
     min_serial_sine: float | Unset = 0.001
     current_check: CurrentCheck | Unset = UNSET
+    include_friction: bool | Unset = True
     direct_global: DirectGlobalOptions | Unset = UNSET
     local: LocalOptions | Unset = UNSET
     ddp: DdpOptions | Unset = UNSET
@@ -83,6 +88,8 @@ class Settings:
         current_check: str | Unset = UNSET
         if not isinstance(self.current_check, Unset):
             current_check = self.current_check.value
+
+        include_friction = self.include_friction
 
         direct_global: dict[str, Any] | Unset = UNSET
         if not isinstance(self.direct_global, Unset):
@@ -115,6 +122,8 @@ class Settings:
             field_dict["min_serial_sine"] = min_serial_sine
         if current_check is not UNSET:
             field_dict["current_check"] = current_check
+        if include_friction is not UNSET:
+            field_dict["include_friction"] = include_friction
         if direct_global is not UNSET:
             field_dict["direct_global"] = direct_global
         if local is not UNSET:
@@ -158,6 +167,8 @@ class Settings:
         else:
             current_check = CurrentCheck(_current_check)
 
+        include_friction = d.pop("include_friction", UNSET)
+
         _direct_global = d.pop("direct_global", UNSET)
         direct_global: DirectGlobalOptions | Unset
         if isinstance(_direct_global, Unset):
@@ -188,6 +199,7 @@ class Settings:
             max_condition=max_condition,
             min_serial_sine=min_serial_sine,
             current_check=current_check,
+            include_friction=include_friction,
             direct_global=direct_global,
             local=local,
             ddp=ddp,
