@@ -94,6 +94,10 @@ pub enum Command {
         /// Private key of --tls-cert, PEM (env REDRES_TLS_KEY).
         #[arg(long, requires = "tls_cert")]
         tls_key: Option<PathBuf>,
+        /// Check the configuration (file, environment, flags, TLS files, the address free to
+        /// bind) and exit: 0 when `serve` would start, else 2 with the reason on stderr.
+        #[arg(long)]
+        check: bool,
     },
     /// Print the OpenAPI document of the HTTP API.
     Openapi,

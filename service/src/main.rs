@@ -41,7 +41,14 @@ fn main() {
             config,
             tls_cert,
             tls_key,
-        } => redres_service::server::run_from_cli(bind, data_dir, config, tls_cert.zip(tls_key)),
+            check,
+        } => redres_service::server::run_from_cli(redres_service::server::ServeArgs {
+            bind,
+            data_dir,
+            config,
+            tls: tls_cert.zip(tls_key),
+            check,
+        }),
         Command::Token {
             command: TokenCommand::New { role, name, append },
         } => cli::run_token_new(&role, name.as_deref(), append.as_deref()),

@@ -40,7 +40,20 @@ async function onRoute() {
   }
 }
 
+// A first `redres serve` with no token configured prints `/ui/#token=…` (the fragment never
+// reaches the server): take the token from it, store it as a pasted one, and remove it from the
+// address bar and the history entry, so it is not left on screen or in the browser's history.
+function takeTokenFromFragment() {
+  const m = /^#token=([^&]+)/.exec(location.hash);
+  if (!m) return;
+  let t = '';
+  try { t = decodeURIComponent(m[1]).trim(); } catch { t = ''; }
+  if (t) { state.token = t; localStorage.setItem(TOKEN_KEY, t); }
+  history.replaceState(null, '', location.pathname + location.search);
+}
+
 function init() {
+  takeTokenFromFragment();
   const input = $('#token-input');
   input.value = state.token;
   $('#token-form').addEventListener('submit', async (ev) => {

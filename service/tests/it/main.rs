@@ -8,6 +8,7 @@ mod pg;
 
 mod cli;
 mod conventions;
+mod first_start;
 mod identity_and_evaluate;
 mod openapi;
 mod process;
