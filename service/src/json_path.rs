@@ -28,9 +28,48 @@ pub fn unknown_field_path(parent: &str, msg: &str) -> Option<String> {
     Some(join_path(parent, name))
 }
 
+/// A serde_json message without its trailing ` at line L column C`. For a request body the
+/// field path says where the problem is, and a line and column would point into the bytes as
+/// received, which are not always the text the client sees: `curl --data @file` strips the
+/// file's newlines, so a pretty-printed file arrives as one line.
+pub fn without_position(msg: &str) -> &str {
+    let Some(at) = msg.rfind(" at line ") else {
+        return msg;
+    };
+    let rest = &msg[at + " at line ".len()..];
+    let mut parts = rest.splitn(3, ' ');
+    let ok = matches!(
+        (parts.next(), parts.next(), parts.next()),
+        (Some(l), Some("column"), Some(c))
+            if !l.is_empty() && l.bytes().all(|b| b.is_ascii_digit())
+                && !c.is_empty() && c.bytes().all(|b| b.is_ascii_digit())
+    );
+    if ok {
+        &msg[..at]
+    } else {
+        msg
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn positions_are_dropped() {
+        assert_eq!(
+            without_position("invalid type: string \"x\", expected f64 at line 1 column 364"),
+            "invalid type: string \"x\", expected f64"
+        );
+        assert_eq!(
+            without_position("missing field `task`"),
+            "missing field `task`"
+        );
+        assert_eq!(
+            without_position("expected value at line 2"),
+            "expected value at line 2"
+        );
+    }
 
     #[test]
     fn paths_join() {

@@ -20,7 +20,7 @@ use uuid::Uuid;
 use super::problem::ApiError;
 use crate::auth::{Caller, Role, Tokens};
 use crate::config::Config;
-use crate::json_path::unknown_field_path;
+use crate::json_path::{unknown_field_path, without_position};
 
 /// Any authenticated caller (every role includes `reader`). Needs only the token table, and
 /// reads only the headers: a handler that takes it before its body answers 401 without reading
@@ -175,7 +175,9 @@ pub fn parse_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     };
     match inner.classify() {
         serde_json::error::Category::Syntax | serde_json::error::Category::Eof => {
-            let msg = inner.to_string();
+            let full = inner.to_string();
+            // named by its field: no line and column (see `without_position`)
+            let msg = without_position(&full).to_string();
             if msg.starts_with("number out of range") {
                 return Err(ApiError::InvalidField {
                     detail: at(
@@ -200,9 +202,11 @@ pub fn parse_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
                     field: path,
                 });
             }
+            // no field to name: the position is the only pointer, in the bytes as received
+            // (`curl --data @file` sends the file without its newlines; --data-binary keeps them)
             Err(ApiError::Parse {
                 field: String::new(),
-                detail: format!("malformed JSON: {msg}"),
+                detail: format!("malformed JSON: {full} of the body as received"),
             })
         }
         serde_json::error::Category::Io => Err(ApiError::Parse {
@@ -210,7 +214,7 @@ pub fn parse_body<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
             detail: format!("cannot read the body: {inner}"),
         }),
         serde_json::error::Category::Data => {
-            let msg = inner.to_string();
+            let msg = without_position(&inner.to_string()).to_string();
             let field = unknown_field_path(&path, &msg).unwrap_or(path);
             Err(ApiError::InvalidField {
                 detail: at(&field, msg),
@@ -433,6 +437,33 @@ mod tests {
     #[allow(dead_code)]
     struct Inner {
         b: f64,
+    }
+
+    /// Issue 25: a 422 names the field, and no line or column: `curl --data @file` sends a
+    /// pretty-printed file as one line, so a position would point into another text than the
+    /// file. A syntax error (no field to name) keeps its position, said to be in the body as
+    /// received.
+    #[test]
+    fn invalid_fields_carry_no_position_syntax_errors_say_where_in_the_body() {
+        let pretty = "{\n  \"a\": {\n    \"b\": \"x\"\n  }\n}\n";
+        for body in [pretty.to_string(), pretty.replace('\n', "")] {
+            let e = parse_body::<Doc>(body.as_bytes()).unwrap_err();
+            let p = e.problem();
+            assert_eq!(p.field.as_deref(), Some("a.b"));
+            let detail = p.detail.unwrap_or_default();
+            assert!(
+                !detail.contains("line") && !detail.contains("column"),
+                "{detail}"
+            );
+            assert!(detail.starts_with("a.b: invalid type"), "{detail}");
+        }
+        let e = parse_body::<Doc>(b"{\n  \"a\": {\n    \"b\": 1,\n  }\n}").unwrap_err();
+        let detail = e.problem().detail.unwrap_or_default();
+        assert_eq!(e.code(), "parse_error");
+        assert!(
+            detail.contains("at line 4 column 3 of the body as received"),
+            "{detail}"
+        );
     }
 
     #[test]
