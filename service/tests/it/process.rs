@@ -139,6 +139,15 @@ async fn sigkill_with_jobs_queued_and_running_then_restart_finds_and_finishes_th
         let j = done.iter().find(|j| j["id"] == id.as_str()).unwrap();
         assert_ne!(j["error"]["code"], "abandoned", "{j}");
     }
+    // issue 25: `progress` is written one way, a JSON float (`1.0`, `0.0`), before the SIGKILL
+    // (live and stored values) and after the restart (read back from SQLite): serde_json reads
+    // `1` as an integer, `1.0` as a float
+    for j in before.iter().chain(&after).chain(&done) {
+        assert!(
+            j["progress"].is_f64(),
+            "progress not written as a float: {j}"
+        );
+    }
     p.child.kill().unwrap();
     p.child.wait().unwrap();
 }
