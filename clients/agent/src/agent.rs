@@ -368,7 +368,7 @@ impl<S: ServiceClient> Agent<S> {
                 );
             }
         }
-        tracing::info!(%job, status = ?record.status, cause = ?record.cause, "job handled");
+        tracing::info!(%job, status = record.status.as_str(), cause = ?record.cause, "job handled");
         self.enqueue(job, record.clone())?;
         if let Some(sp) = &self.state {
             // The record is durably queued: the mark has served.

@@ -12,6 +12,10 @@ pub enum Error {
     /// CAN / CANopen failure.
     #[error(transparent)]
     Can(#[from] redres_canopen::Error),
+    /// The CAN transport cannot be opened; the message names the transport and its address
+    /// (`cannelloni tcp 127.0.0.1:20000: Connection refused (os error 111)`).
+    #[error("{0}")]
+    Transport(String),
     /// The simulated rig failed.
     #[error(transparent)]
     Sim(#[from] redres_rig_sim::Error),

@@ -37,16 +37,22 @@ pub async fn open_transport(
             Ok((s.agent_port.clone(), Some(s)))
         }
         T::Cannelloni { address } => {
+            // every failure names the transport and the address it was given
+            let fail = |what: String| Error::Transport(format!("cannelloni tcp {address}: {what}"));
             let addr = tokio::net::lookup_host(address)
-                .await?
+                .await
+                .map_err(|e| fail(format!("cannot resolve: {e}")))?
                 .next()
-                .ok_or_else(|| Error::Config(format!("cannot resolve {address}")))?;
-            let t = redres_canopen::cannelloni::CannelloniTransport::connect(addr).await?;
+                .ok_or_else(|| fail("cannot resolve: no address".into()))?;
+            let t = redres_canopen::cannelloni::CannelloniTransport::connect(addr)
+                .await
+                .map_err(|e| fail(e.to_string()))?;
             Ok((Arc::new(t), None))
         }
         #[cfg(feature = "socketcan")]
         T::Socketcan { interface } => {
-            let t = redres_canopen::socketcan::SocketCanTransport::open(interface)?;
+            let t = redres_canopen::socketcan::SocketCanTransport::open(interface)
+                .map_err(|e| Error::Transport(format!("socketcan {interface}: {e}")))?;
             Ok((Arc::new(t), None))
         }
         #[cfg(not(feature = "socketcan"))]

@@ -81,6 +81,9 @@ fn load(config: Option<&PathBuf>, dry_run: bool) -> Result<AgentConfig> {
     Ok(c)
 }
 
+/// How often `run` says that it is still waiting for a job.
+const STILL_WAITING_EVERY: Duration = Duration::from_secs(60);
+
 #[tokio::main]
 async fn main() {
     tracing_subscriber::fmt()
@@ -142,8 +145,11 @@ async fn real_main(cli: Cli) -> Result<()> {
                 Some(p) => std::fs::write(p, s)?,
                 None => println!("{s}"),
             }
-            eprintln!("status {:?} cause {:?}", rec.status, rec.cause);
-            if rec.status != redres_agent::Outcome::Succeeded {
+            match &rec.cause {
+                Some(c) => eprintln!("redres-agent: record status {}: {c}", rec.status.as_str()),
+                None => eprintln!("redres-agent: record status {}", rec.status.as_str()),
+            }
+            if rec.status != redres_agent::Outcome::Completed {
                 std::process::exit(1);
             }
         }
@@ -167,9 +173,32 @@ async fn real_main(cli: Cli) -> Result<()> {
                 })
             });
             let poll = Duration::from_millis(cfg.poll_interval_ms);
+            let waiting = format!(
+                "waiting for a job approved for rig {:?} at {} (asking every {} ms)",
+                cfg.rig, cfg.service_url, cfg.poll_interval_ms
+            );
             let mut agent = Agent::new(cfg, service, factory)?;
+            // what the loop waits for, at start, after each job, and every minute it still waits
+            let mut since = std::time::Instant::now();
+            let mut said = since;
+            tracing::info!("{waiting}");
             loop {
                 let pass = agent.run_once().await?;
+                match &pass {
+                    Pass::Handled { .. } if !once => {
+                        since = std::time::Instant::now();
+                        said = since;
+                        tracing::info!("{waiting}");
+                    }
+                    Pass::Idle if said.elapsed() >= STILL_WAITING_EVERY => {
+                        said = std::time::Instant::now();
+                        tracing::info!(
+                            "still {waiting}: nothing for {} min",
+                            since.elapsed().as_secs() / 60
+                        );
+                    }
+                    _ => {}
+                }
                 if once && matches!(pass, Pass::Handled { .. }) {
                     while agent.pending() > 0 {
                         tokio::time::sleep(poll).await;

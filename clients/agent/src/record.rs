@@ -12,16 +12,31 @@
 use redres_api::{DriveSamples, ExecutionEvent, ExecutionReport, ExecutionStatus};
 use serde::{Deserialize, Serialize};
 
-/// Outcome of a job on the rig.
+/// Outcome of a job on the rig, in the service's words (redres-api's `ExecutionStatus`): the
+/// local record (`execute`, the spool) says `completed`, `failed` or `refused`, as the record
+/// the service stores does.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Outcome {
-    /// The whole plan ran and every drive ended at its final point.
-    Succeeded,
+    /// The whole plan ran and every drive ended at its final point. (`succeeded` in spool
+    /// files written before issue 25 reads as this.)
+    #[serde(alias = "succeeded")]
+    Completed,
     /// Motion started (or was being prepared) and was stopped by a fault.
     Failed,
     /// Refused before any motion frame (hash mismatch, rig limit, bad plan).
     Refused,
+}
+
+impl Outcome {
+    /// The wire word: `completed`, `failed`, `refused`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::Completed => "completed",
+            Outcome::Failed => "failed",
+            Outcome::Refused => "refused",
+        }
+    }
 }
 
 /// One event.
@@ -165,14 +180,14 @@ fn input_number(name: &str) -> u8 {
 }
 
 impl ExecutionRecord {
-    /// The service's wire form, redres-api's [`ExecutionReport`]. `status`: succeeded →
-    /// `completed`, failed → `failed`, refused → `refused` (its first event has kind
+    /// The service's wire form, redres-api's [`ExecutionReport`]. `status`: the same word
+    /// (`completed`, `failed`, `refused`) (its first event has kind
     /// `refused`). `plan_sha256` is the approved digest (the record's `plan_sha256`). Cause,
     /// quick-stop timing and per-drive tracking errors become events; per drive the samples
     /// carry `t` (s), `position` (rad or m) and `current` (A).
     pub fn to_report(&self) -> ExecutionReport {
         let status = match self.status {
-            Outcome::Succeeded => ExecutionStatus::Completed,
+            Outcome::Completed => ExecutionStatus::Completed,
             Outcome::Failed => ExecutionStatus::Failed,
             Outcome::Refused => ExecutionStatus::Refused,
         };

@@ -413,7 +413,7 @@ pub async fn execute_with(
     let (status, cause, qs) = match result {
         Ok(()) => {
             ex.finish().await;
-            (Outcome::Succeeded, None, None)
+            (Outcome::Completed, None, None)
         }
         Err(Halt::Refused(cause)) => {
             ex.event("refused", None, cause.clone());

@@ -29,7 +29,7 @@ async fn plan_runs_on_the_simulated_rig_within_tolerance() {
     let m = motion(&cfg);
     let s = sim::start(Rig::six_axes_commissioned());
     let rec = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
-    assert_eq!(rec.status, Outcome::Succeeded, "cause: {:?}", rec.cause);
+    assert_eq!(rec.status, Outcome::Completed, "cause: {:?}", rec.cause);
     assert!(rec.quick_stop.is_none());
     for d in &rec.drives {
         let n_motion = d.t.iter().filter(|&&t| (0.0..=1.3).contains(&t)).count();
@@ -593,7 +593,7 @@ async fn service_outage_does_not_stop_the_plan_and_the_record_is_uploaded_later(
     let Pass::Handled { record, .. } = agent.run_once().await.unwrap() else {
         panic!("no job")
     };
-    assert_eq!(record.status, Outcome::Succeeded, "{:?}", record.cause);
+    assert_eq!(record.status, Outcome::Completed, "{:?}", record.cause);
     assert_eq!(agent.pending(), 1);
     assert!(agent.service.uploaded().is_empty());
     assert_eq!(spooled_records(dir.path()), 1, "record spooled to disk");
@@ -611,7 +611,7 @@ async fn service_outage_does_not_stop_the_plan_and_the_record_is_uploaded_later(
     let up = agent.service.uploaded();
     assert_eq!(up.len(), 1);
     assert_eq!(up[0].0, JOB_1);
-    assert_eq!(up[0].1.status, Outcome::Succeeded);
+    assert_eq!(up[0].1.status, Outcome::Completed);
     assert_eq!(spooled_records(dir.path()), 0);
 }
 
@@ -692,7 +692,7 @@ async fn the_services_default_two_stage_plan_runs_within_tolerance() {
     let m = prepare(&cfg, &Plan::from_json(&v).unwrap()).unwrap();
     let s = sim::start(Rig::six_axes_commissioned());
     let rec = engine::execute(s.agent_port.clone(), &cfg, &m, Some(plan_sha256(&v))).await;
-    assert_eq!(rec.status, Outcome::Succeeded, "cause: {:?}", rec.cause);
+    assert_eq!(rec.status, Outcome::Completed, "cause: {:?}", rec.cause);
     for d in &rec.drives {
         println!(
             "two-stage node {} {}: {} samples, max tracking error {:.3e} ({:.1} qc), max |I| {:.2} A",
@@ -849,5 +849,5 @@ async fn a_drive_in_fault_is_refused_until_reset_faults() {
     assert!(!r[0].after.in_fault());
     assert_eq!(r[0].after.history.len(), 1, "the history is kept");
     let rec = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
-    assert_eq!(rec.status, Outcome::Succeeded, "{:?}", rec.cause);
+    assert_eq!(rec.status, Outcome::Completed, "{:?}", rec.cause);
 }

@@ -26,7 +26,7 @@ async fn plan_runs_over_cannelloni_tcp_on_the_virtual_clock() {
     let cfg = AgentConfig::example();
     let m = prepare(&cfg, &Plan::from_json(&example_plan(261, 0.005)).unwrap()).unwrap();
     let rec = engine::execute(Arc::new(t), &cfg, &m, None).await;
-    assert_eq!(rec.status, Outcome::Succeeded, "cause: {:?}", rec.cause);
+    assert_eq!(rec.status, Outcome::Completed, "cause: {:?}", rec.cause);
     for d in &rec.drives {
         println!(
             "tcp/virtual node {} {}: {} samples, max tracking error {:.3e} ({:.1} qc)",
@@ -69,7 +69,7 @@ async fn plan_runs_over_cannelloni_tcp_in_real_time() {
     cfg.timing.master_heartbeat_timeout_ms = 1000;
     let m = prepare(&cfg, &Plan::from_json(&example_plan(261, 0.005)).unwrap()).unwrap();
     let rec = engine::execute(Arc::new(t), &cfg, &m, None).await;
-    assert_eq!(rec.status, Outcome::Succeeded, "cause: {:?}", rec.cause);
+    assert_eq!(rec.status, Outcome::Completed, "cause: {:?}", rec.cause);
     for d in &rec.drives {
         println!(
             "tcp node {} {}: {} samples, max tracking error {:.3e} ({:.1} qc)",

@@ -2,6 +2,7 @@
 //! concern: execution on the in-process simulated rig, over cannelloni TCP, and the HTTP
 //! client against a local server.
 
+mod cli;
 mod execute_sim;
 mod execute_tcp;
 mod http_service;
