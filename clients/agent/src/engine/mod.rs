@@ -147,6 +147,10 @@ struct Exec<'a> {
     last_sync: Instant,
     next_sync: Instant,
     sync_enabled: bool,
+    /// Whether the running [`Exec::run_loop`] has sent a SYNC yet. Between loops (enable,
+    /// the buffer pre-fill by SDO) no SYNC is sent, so the loop's first SYNC tick has no SYNC
+    /// of its own before it that a TPDO could have answered: it must not count as a miss.
+    synced_in_loop: bool,
     hb: Consumer,
     live: BTreeMap<u8, Live>,
     events_log: Vec<(Instant, String, Option<u8>, String)>,
@@ -233,6 +237,7 @@ impl Exec<'_> {
         let mut tick = tokio::time::interval(Duration::from_millis(1));
         tick.set_missed_tick_behavior(MissedTickBehavior::Skip);
         let sync_period = Duration::from_millis(self.cfg.timing.sync_period_ms);
+        self.synced_in_loop = false;
         loop {
             tokio::select! {
                 biased;
@@ -254,6 +259,7 @@ impl Exec<'_> {
                         if phase != Phase::Stopping {
                             r?;
                         }
+                        self.synced_in_loop = true;
                         self.last_sync = now;
                         self.spool_samples();
                         // Fixed cadence; after a long stall, restart it rather than burst.
@@ -374,6 +380,7 @@ pub async fn execute_with(
         last_sync: now,
         next_sync: now,
         sync_enabled: false,
+        synced_in_loop: false,
         hb: Consumer::new(),
         live,
         events_log: Vec::new(),

@@ -181,10 +181,13 @@ impl Exec<'_> {
     /// At each SYNC: TPDO watchdog; remembers the SYNC for the samples that answer it.
     pub(super) fn on_sync(&mut self, now: Instant, phase: Phase) -> Option<Cause> {
         let max = self.cfg.timing.max_missed_tpdos;
+        // a miss is a SYNC sent and not answered before the next: the loop's first SYNC tick
+        // follows no SYNC of this loop (see `synced_in_loop`), so it counts nothing
+        let counts = self.synced_in_loop;
         for (&node, l) in self.live.iter_mut() {
             if l.tpdo_seen {
                 l.missed = 0;
-            } else {
+            } else if counts {
                 l.missed += 1;
             }
             l.tpdo_seen = false;
