@@ -7,7 +7,10 @@
 #      a short per-job time limit (generated jobs are real solves: they must not hog the machine);
 #   3. schemathesis on /openapi.json, every operation, positive and negative data, with the checks
 #      not_a_server_error, status_code_conformance, content_type_conformance and
-#      response_schema_conformance. Any failure fails the suite.
+#      response_schema_conformance. Any failure fails the suite, and so does the warning that
+#      an operation mostly rejects data generated from the spec ("schema validation mismatch":
+#      the validator enforces a rule the spec does not state; schemathesis.toml, with the two
+#      operations left out of it and why).
 # Bounded: at most SCHEMATHESIS_MAX_EXAMPLES (default 50) generated cases per operation and phase,
 # a fixed seed (SCHEMATHESIS_SEED, default 20261215) so CI runs are reproducible, and an overall
 # timeout of SCHEMATHESIS_TIMEOUT_S (default 600) seconds.
@@ -68,7 +71,7 @@ curl -sf "$base/readyz" -o /dev/null || { cat "$tmp/serve.log" >&2; echo "schema
 echo "-- schemathesis: $base/openapi.json (max $MAX_EXAMPLES examples per operation, seed $SEED)"
 set +e
 # run from the temp dir: schemathesis keeps a cache directory (.schemathesis/) in its working dir
-(cd "$tmp" && timeout "$TIMEOUT_S" "$VENV/bin/schemathesis" run "$base/openapi.json" \
+(cd "$tmp" && timeout "$TIMEOUT_S" "$VENV/bin/schemathesis" --config-file "$ROOT/.ci/suites/schemathesis.toml" run "$base/openapi.json" \
   --url "$base" \
   --header "Authorization: Bearer $TOKEN" \
   --checks not_a_server_error,status_code_conformance,content_type_conformance,response_schema_conformance \

@@ -236,6 +236,7 @@ pub struct Job {
 }))]
 pub struct StartRequest {
     /// The rig (must match the approval).
+    #[schema(pattern = r"^[A-Za-z0-9._-]{1,64}$", min_length = 1, max_length = 64)]
     pub rig: String,
     /// Digest of the plan about to run (must match the approval).
     pub plan_sha256: String,
@@ -294,6 +295,7 @@ pub struct JobList {
 #[schema(example = json!({"rig": "rig-1"}))]
 pub struct ApprovalRequest {
     /// The rig the plan is approved for (1 to 64 characters: letters, digits, `-`, `_`, `.`).
+    #[schema(pattern = r"^[A-Za-z0-9._-]{1,64}$", min_length = 1, max_length = 64)]
     pub rig: String,
 }
 
@@ -324,6 +326,7 @@ pub struct EvaluateRequest {
 #[schema(example = json!({"rig": "rig-1"}))]
 pub struct LeaseRequest {
     /// The rig this agent drives.
+    #[schema(pattern = r"^[A-Za-z0-9._-]{1,64}$", min_length = 1, max_length = 64)]
     pub rig: String,
 }
 
@@ -420,6 +423,7 @@ pub struct DriveSamples {
 }))]
 pub struct ExecutionReport {
     /// The rig it ran on (must match the approval).
+    #[schema(pattern = r"^[A-Za-z0-9._-]{1,64}$", min_length = 1, max_length = 64)]
     pub rig: String,
     /// Digest of the plan that was executed (must match the approval).
     pub plan_sha256: String,

@@ -51,21 +51,27 @@ pub struct GridDesign {
 pub struct WeightRanges {
     /// Range of c1 (finite, 0 ≤ low ≤ high).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 2, max_items = 2)]
     pub c1: Option<[f64; 2]>,
     /// Range of c2.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 2, max_items = 2)]
     pub c2: Option<[f64; 2]>,
     /// Range of c3.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 2, max_items = 2)]
     pub c3: Option<[f64; 2]>,
     /// Range of c4.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 2, max_items = 2)]
     pub c4: Option<[f64; 2]>,
     /// Range of c5.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 2, max_items = 2)]
     pub c5: Option<[f64; 2]>,
     /// Range of c6.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(min_items = 2, max_items = 2)]
     pub c6: Option<[f64; 2]>,
 }
 
@@ -118,6 +124,7 @@ pub struct SubmitStudy {
     /// The platform trajectory (one task for the whole study).
     pub task: TaskSpec,
     /// Strategies to run at every design point (1 to 4, no repeats).
+    #[schema(min_items = 1, max_items = 4)]
     pub strategies: Vec<Strategy>,
     /// Base settings; every child job uses them with `weights` replaced by its design point.
     #[serde(default, skip_serializing_if = "Option::is_none")]

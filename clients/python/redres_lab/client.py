@@ -39,7 +39,7 @@ from redres_client.api.studies import cancel_study as _cancel_study
 from redres_client.api.studies import get_study as _get_study
 from redres_client.api.studies import study_results as _study_results
 from redres_client.api.studies import submit_study as _submit_study
-from redres_client.models import Approval, Job, JobList, RobotSpec
+from redres_client.models import Approval, Job, JobList, RobotSpec, StudyResultsFormat
 
 from .arrays import PlanArrays
 from .errors import JobCancelled, JobFailed, RedresError, WaitTimeout
@@ -462,7 +462,7 @@ class Redres(_Base):
 
     def study_csv(self, study_id: str) -> str:
         """The results as the service's CSV (header line first)."""
-        kw = _study_results._get_kwargs(str(study_id), format_="csv")
+        kw = _study_results._get_kwargs(str(study_id), format_=StudyResultsFormat.CSV)
         return self._send(kw, retry_429=True).text
 
     def cancel_study(self, study_id: str) -> dict[str, Any]:

@@ -40,7 +40,7 @@ pub const DEFAULT_PAGE: u32 = 50;
 #[utoipa::path(
     post, path = "/v1/jobs", tag = "jobs",
     request_body = SubmitJob,
-    params(("Idempotency-Key" = Option<String>, Header,
+    params(("Idempotency-Key" = Option<String>, Header, pattern = r"^[\x21-\x7E]([\x20-\x7E\t]{0,198}[\x21-\x7E])?$", min_length = 1, max_length = 200,
         description = "Client-chosen key (1 to 200 characters): a retried submit with the same key and body returns the same job")),
     responses(
         (status = 202, description = "Accepted", body = Accepted,
@@ -133,12 +133,28 @@ const PLAN_CSV: Offer = Offer {
     media_type: TEXT_CSV,
 };
 
+/// The representations of a plan (`Accept`): the JSON (the default), the CSV, or either.
+// Only for the spec: the handler negotiates the header itself (media ranges, quality values).
+#[derive(utoipa::ToSchema)]
+#[allow(dead_code)]
+pub enum PlanAccept {
+    /// The plan JSON.
+    #[serde(rename = "application/json")]
+    Json,
+    /// The CSV table.
+    #[serde(rename = "text/csv")]
+    Csv,
+    /// Any: the JSON.
+    #[serde(rename = "*/*")]
+    Any,
+}
+
 /// The plan of a succeeded job.
 #[utoipa::path(
     get, path = "/v1/jobs/{id}/plan", tag = "jobs",
     params(
         ("id" = String, Path, description = "Job id"),
-        ("Accept" = Option<String>, Header, description = "`application/json` (default) or `text/csv` (one row per sample, units in the headers); anything else is 406"),
+        ("Accept" = inline(Option<PlanAccept>), Header, description = "`application/json` (default) or `text/csv` (one row per sample, units in the headers); also any media range with quality values that selects one of them (`text/*`, `*/*;q=0.1`); anything else is 406"),
         ("If-None-Match" = Option<String>, Header, description = "An ETag of this plan from an earlier answer: 304 without a body if it still matches"),
         ("Accept-Encoding" = Option<String>, Header, description = "`gzip` or `br` for a compressed answer"),
     ),

@@ -30,7 +30,7 @@ pub const MAX_PAGE: u32 = 200;
 #[utoipa::path(
     post, path = "/v1/studies", tag = "studies",
     request_body = SubmitStudy,
-    params(("Idempotency-Key" = Option<String>, Header,
+    params(("Idempotency-Key" = Option<String>, Header, pattern = r"^[\x21-\x7E]([\x20-\x7E\t]{0,198}[\x21-\x7E])?$", min_length = 1, max_length = 200,
         description = "Client-chosen key (1 to 200 characters): a retried create with the same key and body returns the same study")),
     responses(
         (status = 202, description = "Accepted: the study and all its child jobs are stored", body = StudyAccepted,
@@ -127,12 +127,25 @@ async fn results(studies: &Studies, raw: &str, csv: bool) -> Result<Response, Ap
     Ok(Json(results).into_response())
 }
 
+/// The representation of the results: `json` (the default) or `csv`.
+// Only for the spec: the handler reads the query itself (and names an unknown value or
+// parameter in a 422).
+#[derive(utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+#[allow(dead_code)]
+pub enum ResultsFormat {
+    /// The JSON table and Pareto front (the default).
+    Json,
+    /// The CSV table.
+    Csv,
+}
+
 /// The results table of a study and its Pareto front (JSON, or CSV with `?format=csv`).
 #[utoipa::path(
     get, path = "/v1/studies/{id}/results", tag = "studies",
     params(
         ("id" = String, Path, description = "Study id"),
-        ("format" = Option<String>, Query, description = "`json` (default) or `csv`"),
+        ("format" = inline(Option<ResultsFormat>), Query, description = "`json` (default) or `csv`"),
     ),
     responses(
         (status = 200, description = "One row per child job; rows of unfinished jobs have null numbers",

@@ -20,6 +20,7 @@ from .execution_list import ExecutionList
 from .execution_report import ExecutionReport
 from .execution_start import ExecutionStart
 from .execution_status import ExecutionStatus
+from .get_plan_accept_type_1 import GetPlanAcceptType1
 from .grid_design import GridDesign
 from .health import Health
 from .health_checks import HealthChecks
@@ -51,6 +52,7 @@ from .study_list import StudyList
 from .study_progress import StudyProgress
 from .study_progress_by_status import StudyProgressByStatus
 from .study_results import StudyResults
+from .study_results_format import StudyResultsFormat
 from .study_row import StudyRow
 from .study_status import StudyStatus
 from .submit_job import SubmitJob
@@ -88,6 +90,7 @@ __all__ = (
     "ExecutionReport",
     "ExecutionStart",
     "ExecutionStatus",
+    "GetPlanAcceptType1",
     "GridDesign",
     "Health",
     "HealthChecks",
@@ -119,6 +122,7 @@ __all__ = (
     "StudyProgress",
     "StudyProgressByStatus",
     "StudyResults",
+    "StudyResultsFormat",
     "StudyRow",
     "StudyStatus",
     "SubmitJob",

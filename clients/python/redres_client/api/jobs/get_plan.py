@@ -6,6 +6,7 @@ import httpx
 
 from ... import errors
 from ...client import AuthenticatedClient, Client
+from ...models.get_plan_accept_type_1 import GetPlanAcceptType1
 from ...models.plan import Plan
 from ...models.problem import Problem
 from ...types import UNSET, Response, Unset
@@ -14,7 +15,7 @@ from ...types import UNSET, Response, Unset
 def _get_kwargs(
     id: str,
     *,
-    accept: None | str | Unset = UNSET,
+    accept: GetPlanAcceptType1 | None | Unset = UNSET,
     if_none_match: None | str | Unset = UNSET,
     accept_encoding: None | str | Unset = UNSET,
 ) -> dict[str, Any]:
@@ -95,7 +96,7 @@ def sync_detailed(
     id: str,
     *,
     client: AuthenticatedClient,
-    accept: None | str | Unset = UNSET,
+    accept: GetPlanAcceptType1 | None | Unset = UNSET,
     if_none_match: None | str | Unset = UNSET,
     accept_encoding: None | str | Unset = UNSET,
 ) -> Response[Any | Plan | Problem]:
@@ -103,7 +104,7 @@ def sync_detailed(
 
     Args:
         id (str):
-        accept (None | str | Unset):
+        accept (GetPlanAcceptType1 | None | Unset):
         if_none_match (None | str | Unset):
         accept_encoding (None | str | Unset):
 
@@ -133,7 +134,7 @@ def sync(
     id: str,
     *,
     client: AuthenticatedClient,
-    accept: None | str | Unset = UNSET,
+    accept: GetPlanAcceptType1 | None | Unset = UNSET,
     if_none_match: None | str | Unset = UNSET,
     accept_encoding: None | str | Unset = UNSET,
 ) -> Any | Plan | Problem | None:
@@ -141,7 +142,7 @@ def sync(
 
     Args:
         id (str):
-        accept (None | str | Unset):
+        accept (GetPlanAcceptType1 | None | Unset):
         if_none_match (None | str | Unset):
         accept_encoding (None | str | Unset):
 
@@ -166,7 +167,7 @@ async def asyncio_detailed(
     id: str,
     *,
     client: AuthenticatedClient,
-    accept: None | str | Unset = UNSET,
+    accept: GetPlanAcceptType1 | None | Unset = UNSET,
     if_none_match: None | str | Unset = UNSET,
     accept_encoding: None | str | Unset = UNSET,
 ) -> Response[Any | Plan | Problem]:
@@ -174,7 +175,7 @@ async def asyncio_detailed(
 
     Args:
         id (str):
-        accept (None | str | Unset):
+        accept (GetPlanAcceptType1 | None | Unset):
         if_none_match (None | str | Unset):
         accept_encoding (None | str | Unset):
 
@@ -202,7 +203,7 @@ async def asyncio(
     id: str,
     *,
     client: AuthenticatedClient,
-    accept: None | str | Unset = UNSET,
+    accept: GetPlanAcceptType1 | None | Unset = UNSET,
     if_none_match: None | str | Unset = UNSET,
     accept_encoding: None | str | Unset = UNSET,
 ) -> Any | Plan | Problem | None:
@@ -210,7 +211,7 @@ async def asyncio(
 
     Args:
         id (str):
-        accept (None | str | Unset):
+        accept (GetPlanAcceptType1 | None | Unset):
         if_none_match (None | str | Unset):
         accept_encoding (None | str | Unset):
 

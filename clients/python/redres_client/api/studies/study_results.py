@@ -8,18 +8,23 @@ from ... import errors
 from ...client import AuthenticatedClient, Client
 from ...models.problem import Problem
 from ...models.study_results import StudyResults
+from ...models.study_results_format import StudyResultsFormat
 from ...types import UNSET, Response, Unset
 
 
 def _get_kwargs(
     id: str,
     *,
-    format_: str | Unset = UNSET,
+    format_: StudyResultsFormat | Unset = UNSET,
 ) -> dict[str, Any]:
 
     params: dict[str, Any] = {}
 
-    params["format"] = format_
+    json_format_: str | Unset = UNSET
+    if not isinstance(format_, Unset):
+        json_format_ = format_.value
+
+    params["format"] = json_format_
 
     params = {k: v for k, v in params.items() if v is not UNSET and v is not None}
 
@@ -81,13 +86,14 @@ def sync_detailed(
     id: str,
     *,
     client: AuthenticatedClient,
-    format_: str | Unset = UNSET,
+    format_: StudyResultsFormat | Unset = UNSET,
 ) -> Response[Problem | StudyResults]:
     """The results table of a study and its Pareto front (JSON, or CSV with `?format=csv`).
 
     Args:
         id (str):
-        format_ (str | Unset):
+        format_ (StudyResultsFormat | Unset): The representation of the results: `json` (the
+            default) or `csv`.
 
     Raises:
         errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
@@ -113,13 +119,14 @@ def sync(
     id: str,
     *,
     client: AuthenticatedClient,
-    format_: str | Unset = UNSET,
+    format_: StudyResultsFormat | Unset = UNSET,
 ) -> Problem | StudyResults | None:
     """The results table of a study and its Pareto front (JSON, or CSV with `?format=csv`).
 
     Args:
         id (str):
-        format_ (str | Unset):
+        format_ (StudyResultsFormat | Unset): The representation of the results: `json` (the
+            default) or `csv`.
 
     Raises:
         errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
@@ -140,13 +147,14 @@ async def asyncio_detailed(
     id: str,
     *,
     client: AuthenticatedClient,
-    format_: str | Unset = UNSET,
+    format_: StudyResultsFormat | Unset = UNSET,
 ) -> Response[Problem | StudyResults]:
     """The results table of a study and its Pareto front (JSON, or CSV with `?format=csv`).
 
     Args:
         id (str):
-        format_ (str | Unset):
+        format_ (StudyResultsFormat | Unset): The representation of the results: `json` (the
+            default) or `csv`.
 
     Raises:
         errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
@@ -170,13 +178,14 @@ async def asyncio(
     id: str,
     *,
     client: AuthenticatedClient,
-    format_: str | Unset = UNSET,
+    format_: StudyResultsFormat | Unset = UNSET,
 ) -> Problem | StudyResults | None:
     """The results table of a study and its Pareto front (JSON, or CSV with `?format=csv`).
 
     Args:
         id (str):
-        format_ (str | Unset):
+        format_ (StudyResultsFormat | Unset): The representation of the results: `json` (the
+            default) or `csv`.
 
     Raises:
         errors.UnexpectedStatus: If the server returns an undocumented status code and Client.raise_on_unexpected_status is True.
