@@ -36,7 +36,9 @@ async function onRoute() {
   else if (state.route.kind === 'study') await showStudy(state.route.id);
   else {
     content.replaceChildren(h('div', { id: 'placeholder', class: 'placeholder' },
-      h('p', {}, 'Enter a token, then pick a job on the left to review its plan, or tick two jobs to compare them.')));
+      h('p', {}, state.token
+        ? 'Pick a job on the left to review its plan, or tick two jobs to compare them.'
+        : 'Enter a token, then pick a job on the left to review its plan, or tick two jobs to compare them.')));
   }
 }
 

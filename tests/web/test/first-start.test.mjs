@@ -102,6 +102,8 @@ test('first start: the printed URL opens a working page, and the token leaves th
   assert.equal(await page.evaluate(() => localStorage.getItem('redres.token')), token, 'the token is stored as a pasted one');
   assert.equal((await page.textContent('#role-badge')).trim(), 'role: admin');
   await page.waitForSelector(`#job-list tr[data-job-id="${job}"]`);
+  // the page no longer asks for a token it has
+  assert.doesNotMatch(await page.textContent('#content'), /Enter a token/);
   // no request the page made carries the token in its URL (the navigation to the printed URL
   // itself aside: its fragment stays in the browser)
   const leaked = requests.filter((r) => r !== url && r.includes(token));
