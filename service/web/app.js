@@ -36,11 +36,26 @@ async function onRoute() {
   else if (state.route.kind === 'study') await showStudy(state.route.id);
   else {
     content.replaceChildren(h('div', { id: 'placeholder', class: 'placeholder' },
-      h('p', {}, 'Enter a token, then pick a job on the left to review its plan, or tick two jobs to compare them.')));
+      h('p', {}, state.token
+        ? 'Pick a job on the left to review its plan, or tick two jobs to compare them.'
+        : 'Enter a token, then pick a job on the left to review its plan, or tick two jobs to compare them.')));
   }
 }
 
+// A first `redres serve` with no token configured prints `/ui/#token=…` (the fragment never
+// reaches the server): take the token from it, store it as a pasted one, and remove it from the
+// address bar and the history entry, so it is not left on screen or in the browser's history.
+function takeTokenFromFragment() {
+  const m = /^#token=([^&]+)/.exec(location.hash);
+  if (!m) return;
+  let t = '';
+  try { t = decodeURIComponent(m[1]).trim(); } catch { t = ''; }
+  if (t) { state.token = t; localStorage.setItem(TOKEN_KEY, t); }
+  history.replaceState(null, '', location.pathname + location.search);
+}
+
 function init() {
+  takeTokenFromFragment();
   const input = $('#token-input');
   input.value = state.token;
   $('#token-form').addEventListener('submit', async (ev) => {

@@ -8,6 +8,7 @@ mod pg;
 
 mod cli;
 mod conventions;
+mod first_start;
 mod identify;
 mod identity_and_evaluate;
 mod openapi;

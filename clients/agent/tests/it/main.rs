@@ -3,6 +3,7 @@
 //! client against a local server.
 
 mod calibration;
+mod cli;
 mod execute_sim;
 mod execute_tcp;
 mod http_service;
