@@ -74,7 +74,7 @@ async fn execute(plan: &Plan, truth: &Robot, seed: u64) -> ExecutionReport {
     rig.commission_all();
     let s = sim::start(rig);
     let rec = engine::execute(s.agent_port.clone(), &cfg, &m, None).await;
-    assert_eq!(rec.status, Outcome::Succeeded, "cause: {:?}", rec.cause);
+    assert_eq!(rec.status, Outcome::Completed, "cause: {:?}", rec.cause);
     let unassembled = s.rig.lock().unwrap().mechanism().unwrap().unassembled;
     println!("{}: {unassembled} drive cycles unassembled", plan.strategy);
     rec.to_report()
