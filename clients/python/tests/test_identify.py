@@ -37,7 +37,16 @@ def _record(plan, name: str) -> dict:
     }
 
 
-def test_identify_recovers_friction_and_the_overlay_shows_it(server, task):
+# The default task at the drives' 5 ms SYNC: identification needs ≥ 100 samples beyond its
+# windows' edges (MODEL.md §11).
+TASK = {
+    "sample_period": 0.005,
+    "waypoints": [{"t": 0.0, "pose": [0.08, 0.0, 0.0]}, {"t": 1.3, "pose": [0.08, -0.17, 0.1]}],
+}
+
+
+def test_identify_recovers_friction_and_the_overlay_shows_it(server):
+    task = TASK
     with Redres(server["url"], server["tokens"]["planner"]) as r:
         truth = _true_robot(r)
         carriage = {"quintic": {"initial": [0.0, 0.0, 0.0], "final": [0.05, -0.05, 0.04]}}
