@@ -167,6 +167,26 @@ pub fn case(seed: u64) -> Case {
     }
 }
 
+/// The calibration case (model/docs/MODEL.md §11): the "true" machine behind a nominal robot
+/// document, as identification must recover it: link and carriage masses +20 % and friction on
+/// every actuator (Coulomb 0.20/0.25/0.30 A on θ₁..θ₃ and 0.35/0.40/0.45 A on ζ₁..ζ₃, viscous
+/// 0.05/0.06/0.07 A per rad/s and 2.0/2.5/3.0 A per m/s). The model's, the agent's and the
+/// bench's identification cases all start from it.
+pub fn calibration_truth(nominal: &RobotSpec) -> RobotSpec {
+    let mut s = nominal.clone();
+    for (i, ch) in s.chains.iter_mut().enumerate() {
+        let i = i as f64;
+        ch.carriage.mass *= 1.2;
+        ch.link1.mass *= 1.2;
+        ch.link2.mass *= 1.2;
+        ch.revolute_actuator.coulomb = Some(0.2 + 0.05 * i);
+        ch.revolute_actuator.viscous = Some(0.05 + 0.01 * i);
+        ch.prismatic_actuator.coulomb = Some(0.35 + 0.05 * i);
+        ch.prismatic_actuator.viscous = Some(2.0 + 0.5 * i);
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -37,7 +37,9 @@ use fit::solve_scaled;
 pub use regressor::{inertial_names, inertial_parameters, BaseStructure, InertialBasis, INERTIAL};
 pub use signals::SG_ORDER;
 use signals::{machine_states, prepare};
-pub use state::{machine_state, machine_state_near, predicted_currents, JointState, MachineState};
+pub use state::{
+    ideal_record, machine_state, machine_state_near, predicted_currents, JointState, MachineState,
+};
 
 /// The measured samples of one input (as the execution record's `samples[]` holds them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -278,7 +280,14 @@ pub fn identify(
         std::array::from_fn(|j| 1.0 / (ss[j] / cnt[j].max(1) as f64).sqrt().max(1e-6));
     let (a, y) = build(&w);
     let (x, cov, cond) = solve_scaled(&a, &y);
-    let se = |c: usize| cov[(c, c)].max(0.0).sqrt();
+    // low-passed rows within a window share their errors: the window leaves about degree + 1
+    // independent values, so least squares' standard errors, which count every row as one,
+    // are too small by √d (d rows per independent value)
+    let d = prepared
+        .iter()
+        .map(|(p, _, _)| (2 * p.m + 1) as f64 / (SG_ORDER + 1) as f64)
+        .fold(1.0, f64::max);
+    let se = |c: usize| (cov[(c, c)].max(0.0) * d).sqrt();
 
     let mut estimates = Vec::with_capacity(ncol);
     let mut notes = Vec::new();

@@ -107,3 +107,70 @@ fn start_guesses(robot: &Robot) -> impl Iterator<Item = [f64; 3]> + '_ {
         ]
     }))
 }
+
+/// What six ideal drives would record of `robot` moving along `task` with the carriages on
+/// `carriage`: at every task sample its time, the joint positions (θ continuous as the plan
+/// writes it, ζ) and the currents the drives supply ([`predicted_currents`]), exact. The record a
+/// test, a bench or a design study starts from (add encoder quantisation and current noise as
+/// the case needs); None where a sample is singular or unreachable.
+pub fn ideal_record(
+    robot: &Robot,
+    task: &crate::task::Task,
+    carriage: &crate::carriage::Carriage,
+    name: &str,
+) -> Option<super::Recording> {
+    let ev = Evaluator::new(robot, Actuation::Redundant);
+    let mut ch: Vec<super::Channel> = (1..=6)
+        .map(|input| super::Channel {
+            input,
+            t: Vec::with_capacity(task.len()),
+            position: Vec::with_capacity(task.len()),
+            current: Vec::with_capacity(task.len()),
+        })
+        .collect();
+    for k in 0..task.len() {
+        let (z, zd, zdd) = (
+            &carriage.zeta[k],
+            &carriage.zeta_dot[k],
+            &carriage.zeta_ddot[k],
+        );
+        let s = ev
+            .sample(
+                &task.pose[k],
+                &task.pose_dot[k],
+                &task.pose_ddot[k],
+                z,
+                zd,
+                zdd,
+            )
+            .ok()?;
+        let m = MachineState {
+            pose: task.pose[k],
+            pose_dot: task.pose_dot[k],
+            pose_ddot: task.pose_ddot[k],
+            zeta_ddot: *zdd,
+            sample: s,
+        };
+        let qd: [f64; 6] = std::array::from_fn(|j| {
+            if j < 3 {
+                s.rates.theta_dot[j]
+            } else {
+                zd[j - 3]
+            }
+        });
+        let i = predicted_currents(robot, &m, &qd);
+        for (j, c) in ch.iter_mut().enumerate() {
+            c.t.push(task.time(k));
+            c.position.push(if j < 3 {
+                s.kin.chains[j].theta
+            } else {
+                z[j - 3]
+            });
+            c.current.push(i[j]);
+        }
+    }
+    Some(super::Recording {
+        name: name.into(),
+        channels: ch,
+    })
+}

@@ -4,9 +4,8 @@
 
 use crate::common::*;
 use axum::http::StatusCode;
-use redres_model::eval::{Actuation, Evaluator};
 use redres_model::excitation::{excitation, ExcitationOptions};
-use redres_model::identify::{predicted_currents, MachineState};
+use redres_model::identify::ideal_record;
 use redres_model::{Robot, Settings, Task};
 use redres_service::server::app;
 use serde_json::{json, Value};
@@ -35,46 +34,7 @@ fn record(robot: &Robot) -> Value {
     )
     .unwrap();
     let task = Task::from_spec(&e.task).unwrap();
-    let car = e.carriage;
-    let ev = Evaluator::new(robot, Actuation::Redundant);
-    let mut pos = vec![vec![]; 6];
-    let mut cur = vec![vec![]; 6];
-    for k in 0..task.len() {
-        let s = ev
-            .sample(
-                &task.pose[k],
-                &task.pose_dot[k],
-                &task.pose_ddot[k],
-                &car.zeta[k],
-                &car.zeta_dot[k],
-                &car.zeta_ddot[k],
-            )
-            .unwrap();
-        let m = MachineState {
-            pose: task.pose[k],
-            pose_dot: task.pose_dot[k],
-            pose_ddot: task.pose_ddot[k],
-            zeta_ddot: car.zeta_ddot[k],
-            sample: s,
-        };
-        let qd: [f64; 6] = std::array::from_fn(|j| {
-            if j < 3 {
-                s.rates.theta_dot[j]
-            } else {
-                car.zeta_dot[k][j - 3]
-            }
-        });
-        let i = predicted_currents(robot, &m, &qd);
-        for j in 0..6 {
-            pos[j].push(if j < 3 {
-                s.kin.chains[j].theta
-            } else {
-                car.zeta[k][j - 3]
-            });
-            cur[j].push(i[j]);
-        }
-    }
-    let t: Vec<f64> = (0..task.len()).map(|k| task.time(k)).collect();
+    let rec = ideal_record(robot, &task, &e.carriage, "synthetic").unwrap();
     json!({
         "id": "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a12",
         "job_id": "01937a4e-8f1c-7cc2-9b5e-2f0f6f1e0a13",
@@ -84,8 +44,8 @@ fn record(robot: &Robot) -> Value {
         "plan_sha256": "00",
         "status": "completed",
         "events": [],
-        "samples": (0..6).map(|j| json!({
-            "input": j + 1, "t": t, "position": pos[j], "current": cur[j]
+        "samples": rec.channels.iter().map(|c| json!({
+            "input": c.input, "t": c.t, "position": c.position, "current": c.current
         })).collect::<Vec<_>>(),
     })
 }

@@ -34,17 +34,7 @@ fn nominal_spec() -> RobotSpec {
 }
 
 fn true_robot() -> Robot {
-    let mut s = nominal_spec();
-    for (i, ch) in s.chains.iter_mut().enumerate() {
-        ch.carriage.mass *= 1.2;
-        ch.link1.mass *= 1.2;
-        ch.link2.mass *= 1.2;
-        ch.revolute_actuator.coulomb = Some(0.2 + 0.05 * i as f64);
-        ch.revolute_actuator.viscous = Some(0.05 + 0.01 * i as f64);
-        ch.prismatic_actuator.coulomb = Some(0.35 + 0.05 * i as f64);
-        ch.prismatic_actuator.viscous = Some(2.0 + 0.5 * i as f64);
-    }
-    Robot::from_spec(s).unwrap()
+    Robot::from_spec(redres_model::suite::calibration_truth(&nominal_spec())).unwrap()
 }
 
 fn excitation_plan(robot: &Robot, seed: u64) -> Plan {
