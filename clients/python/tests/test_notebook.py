@@ -26,8 +26,9 @@ def test_lab_notebook_runs_and_draws_the_figures(server, monkeypatch):
         for o in c.get("outputs", [])
         if "image/png" in o.get("data", {})
     ]
-    # joints, carriages, metrics, det A ×2, torques/currents, snapshots, comparison
-    assert len(pngs) == 8, len(pngs)
+    # joints, carriages, metrics, det A ×2, torques/currents, snapshots, comparison, and the
+    # calibration's current overlay
+    assert len(pngs) == 9, len(pngs)
     assert all(p[:8] == b"\x89PNG\r\n\x1a\n" and len(p) > 10_000 for p in pngs)
     html = [o["data"]["text/html"] for c in nb.cells for o in c.get("outputs", []) if "text/html" in o.get("data", {})]
     assert any("redres-plan" in h for h in html), "the plan's card"
