@@ -152,14 +152,16 @@ pub fn regressor_condition(robot: &Robot, task: &Task, carriage: &Carriage) -> f
     sv.max() / sv.min()
 }
 
-/// The carriages' excitation on a given task: ζᵢ = ζ_lock,i + e(t)·series, amplitudes up to
-/// 40 % of the half travel, the lowest-condition feasible candidate. With `platform`, the
+/// The carriages' excitation on a given task about a given carriage trajectory: ζᵢ = ζᵢ(t) +
+/// e(t)·series, amplitudes up to 40 % of the half travel, the lowest-condition feasible
+/// candidate. With `platform`, the
 /// platform moves too (about the task's first pose, up to 4 cm and 0.25 rad): the
 /// excitation task. Errors when no candidate is feasible at any scale down to 1/64.
 pub fn design(
     robot: &Robot,
     settings: &Settings,
     base: &Task,
+    carriage: &Carriage,
     platform: bool,
     opts: &ExcitationOptions,
 ) -> Result<(Task, Carriage, f64, f64)> {
@@ -199,7 +201,7 @@ pub fn design(
         }
         let build = |scale: f64| {
             let mut task = base.clone();
-            let mut car = Carriage::constant(n, std::array::from_fn(|i| robot.chains[i].zeta_lock));
+            let mut car = carriage.clone();
             for k in 0..n {
                 let t = base.time(k);
                 if platform {
@@ -212,9 +214,9 @@ pub fn design(
                 }
                 for i in 0..3 {
                     let (f, fd, fdd) = series(&coef[3 + i], t, tt);
-                    car.zeta[k][i] = robot.chains[i].zeta_lock + scale * amp_zeta[i] * f;
-                    car.zeta_dot[k][i] = scale * amp_zeta[i] * fd;
-                    car.zeta_ddot[k][i] = scale * amp_zeta[i] * fdd;
+                    car.zeta[k][i] = carriage.zeta[k][i] + scale * amp_zeta[i] * f;
+                    car.zeta_dot[k][i] = carriage.zeta_dot[k][i] + scale * amp_zeta[i] * fd;
+                    car.zeta_ddot[k][i] = carriage.zeta_ddot[k][i] + scale * amp_zeta[i] * fdd;
                 }
             }
             (task, car)
@@ -282,7 +284,11 @@ pub fn excitation(
         }),
     };
     let base = Task::from_spec(&spec)?;
-    let (task, carriage, cond, scale) = design(robot, settings, &base, true, opts)?;
+    let held = Carriage::constant(
+        base.len(),
+        std::array::from_fn(|i| robot.chains[i].zeta_lock),
+    );
+    let (task, carriage, cond, scale) = design(robot, settings, &base, &held, true, opts)?;
     Ok(Excitation {
         task: TaskSpec {
             name: Some(format!(
@@ -301,4 +307,61 @@ pub fn excitation(
         condition_number: cond,
         scale,
     })
+}
+
+/// The strategy `excitation` (model/docs/MODEL.md §11): on the given task, the carriages of
+/// `direct_global`'s plan (which keeps the task clear of singularities and within every limit)
+/// with the excitation of [`design`] on top, so that a job can be approved and executed to
+/// calibrate from. Where no excited candidate is feasible, the plan is `direct_global`'s, with
+/// solver status `no_feasible_point` and a message saying so: like every strategy's, the plan
+/// is a result, not an error.
+pub fn excitation_plan(
+    robot: &Robot,
+    task: &Task,
+    settings: &Settings,
+    ctl: &crate::SolveControl,
+) -> Result<crate::plan::Plan> {
+    let t0 = std::time::Instant::now();
+    let opts = ExcitationOptions::default();
+    let base = crate::strategies::direct_global(robot, task, settings, ctl)?;
+    let carriage = Carriage {
+        zeta: base.zeta.clone(),
+        zeta_dot: base.zeta_dot.clone(),
+        zeta_ddot: base.zeta_ddot.clone(),
+    };
+    let (mut plan, status, message) = match design(robot, settings, task, &carriage, false, &opts) {
+        Ok((task, carriage, cond, scale)) => (
+            Evaluator::new(robot, Actuation::Redundant).plan(
+                &task,
+                &carriage,
+                settings,
+                "excitation",
+            ),
+            crate::plan::SolverStatus::Converged,
+            format!(
+                "direct_global's carriages with the excitation of {} candidates on top: regressor \
+                 condition number {cond:.1} at amplitude scale {scale:.3}",
+                opts.candidates
+            ),
+        ),
+        Err(e) => {
+            let mut p = base;
+            p.strategy = "excitation".into();
+            (
+                p,
+                crate::plan::SolverStatus::NoFeasiblePoint,
+                format!(
+                    "no carriage excitation is feasible on this task ({}): direct_global's plan",
+                    e.message()
+                ),
+            )
+        }
+    };
+    plan.solver = crate::plan::SolverReport {
+        status,
+        iterations: opts.candidates as u64,
+        message: Some(message),
+        ..crate::plan::SolverReport::evaluated(t0.elapsed().as_secs_f64())
+    };
+    Ok(plan)
 }

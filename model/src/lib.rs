@@ -104,6 +104,7 @@ pub fn plan(
         Strategy::Local => strategies::local(robot, task, settings, ctl),
         Strategy::TwoStage => strategies::two_stage(robot, task, settings, ctl),
         Strategy::Auto => strategies::auto(robot, task, settings, ctl),
+        Strategy::Excitation => excitation::excitation_plan(robot, task, settings, ctl),
     }?;
     ctl.set_progress(1.0);
     Ok(plan)

@@ -24,6 +24,9 @@ pub enum Strategy {
     /// Every strategy above, in one budget; the best plan by Deb's rules (feasible first,
     /// then by cost). The plan names the winner; its solver report lists every candidate.
     Auto,
+    /// Not a redundancy resolution: carriages that excite the friction and inertial parameters
+    /// on the given task, within every limit, for identification (model/docs/MODEL.md §11).
+    Excitation,
 }
 
 impl Strategy {
@@ -43,6 +46,7 @@ impl Strategy {
             Strategy::Local => "local",
             Strategy::TwoStage => "two_stage",
             Strategy::Auto => "auto",
+            Strategy::Excitation => "excitation",
         }
     }
 }
@@ -52,10 +56,10 @@ impl std::str::FromStr for Strategy {
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Strategy::ALL
             .into_iter()
-            .chain([Strategy::Auto])
+            .chain([Strategy::Auto, Strategy::Excitation])
             .find(|x| x.as_str() == s)
             .ok_or_else(|| {
-                format!("unknown strategy {s:?}; expected one of non_redundant, direct_global, local, two_stage, auto")
+                format!("unknown strategy {s:?}; expected one of non_redundant, direct_global, local, two_stage, auto, excitation")
             })
     }
 }

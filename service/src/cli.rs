@@ -51,7 +51,8 @@ pub enum Command {
         /// Task (JSON).
         #[arg(long)]
         task: PathBuf,
-        /// non_redundant | direct_global | local | two_stage | auto (the best of the four).
+        /// non_redundant | direct_global | local | two_stage | auto (the best of the four) |
+        /// excitation (carriages that excite the parameters, for identification).
         #[arg(long)]
         strategy: String,
         /// Settings (JSON); default: the paper's weights (model/docs/MODEL.md §8).

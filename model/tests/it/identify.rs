@@ -403,3 +403,62 @@ fn records_too_poor_to_identify_from_are_refused_with_the_reason() {
     let _ = JointState::default();
     let _ = machine_state;
 }
+
+#[test]
+fn the_excitation_strategy_moves_the_carriages_within_every_limit_on_a_given_task() {
+    // what a lab submits as a job to calibrate: the default task, strategy "excitation"
+    let robot = Robot::default_prototype();
+    let task = Task::default_task();
+    let strategy: redres_model::Strategy = "excitation".parse().unwrap();
+    let p = redres_model::plan(
+        &robot,
+        &task,
+        strategy,
+        &Settings::default(),
+        &redres_model::SolveControl::new(),
+    )
+    .unwrap();
+    assert_eq!(p.strategy, "excitation");
+    assert!(p.feasible, "{:?}", p.violations);
+    assert!(
+        p.solver
+            .message
+            .as_deref()
+            .unwrap()
+            .contains("condition number"),
+        "{:?}",
+        p.solver.message
+    );
+    // at rest at both ends, every carriage moving in between
+    for i in 0..3 {
+        assert!(p.zeta_dot[0][i].abs() < 1e-12 && p.zeta_dot.last().unwrap()[i].abs() < 1e-12);
+        let span = p
+            .zeta
+            .iter()
+            .map(|z| z[i])
+            .fold(f64::NEG_INFINITY, f64::max)
+            - p.zeta.iter().map(|z| z[i]).fold(f64::INFINITY, f64::min);
+        assert!(span > 0.01, "carriage {i} moves {span} m");
+    }
+    // and it excites the parameters: its regressor is well conditioned (direct_global's own
+    // carriages, barely moving, give a worse one)
+    let car = |p: &redres_model::Plan| Carriage {
+        zeta: p.zeta.clone(),
+        zeta_dot: p.zeta_dot.clone(),
+        zeta_ddot: p.zeta_ddot.clone(),
+    };
+    let base = redres_model::plan(
+        &robot,
+        &task,
+        redres_model::Strategy::DirectGlobal,
+        &Settings::default(),
+        &redres_model::SolveControl::new(),
+    )
+    .unwrap();
+    let excited = redres_model::excitation::regressor_condition(&robot, &task, &car(&p));
+    let plain = redres_model::excitation::regressor_condition(&robot, &task, &car(&base));
+    assert!(
+        excited.is_finite() && excited < plain,
+        "{excited} vs {plain}"
+    );
+}
