@@ -118,12 +118,7 @@ pub enum Command {
         #[arg(long)]
         settings: Option<PathBuf>,
         /// Centre pose x,y,α (m, m, rad).
-        #[arg(
-            long,
-            default_value = "0.08,-0.08,0.05",
-            value_delimiter = ',',
-            num_args = 3
-        )]
+        #[arg(long, default_value = "0.08,-0.08,0.05", value_delimiter = ',')]
         center: Vec<f64>,
         /// Duration (s).
         #[arg(long, default_value_t = 3.0)]
@@ -740,7 +735,13 @@ pub fn run_excitation(
         seed,
         ..ExcitationOptions::default()
     };
-    let c = [center[0], center[1], center[2]];
+    let &[x, y, a] = center else {
+        return Err(bad_flag(
+            "--center",
+            format!("{center:?}: give three numbers x,y,α (m, m, rad)"),
+        ));
+    };
+    let c = [x, y, a];
     let e = excitation(&robot_v, &settings_v, c, &opts).map_err(|e| {
         CliError::Input(InputError {
             file: "--center".into(),

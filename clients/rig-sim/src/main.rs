@@ -58,7 +58,6 @@ struct Args {
         long,
         default_value = "0.08,0,0",
         value_delimiter = ',',
-        num_args = 3,
         requires = "robot"
     )]
     home: Vec<f64>,
@@ -127,7 +126,13 @@ async fn main() -> Result<(), Error> {
                 args.current_noise,
                 args.noise_seed,
             );
-            let home = [args.home[0], args.home[1], args.home[2]];
+            let &[x, y, a] = args.home.as_slice() else {
+                return Err(Error::BadRobot(
+                    "--home".into(),
+                    format!("{:?}: give three numbers x,y,α (m, m, rad)", args.home),
+                ));
+            };
+            let home = [x, y, a];
             Rig::with_mechanism(mech, home).ok_or_else(|| {
                 Error::BadRobot(
                     "--home".into(),

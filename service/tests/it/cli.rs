@@ -748,3 +748,109 @@ fn the_example_carriage_file_evaluates_on_the_default_task() {
     assert_eq!(plan["feasible"], true, "{}", plan["violations"]);
     assert_eq!(plan["zeta"][0], json!([-0.065, -0.22, -0.11]));
 }
+
+/// `redres excitation` then `redres evaluate` of what it wrote, then `redres identify` of a
+/// record of a "true" robot along that motion, as a lab script would chain them: the calibrated
+/// robot is written, the summary printed, and bad input is exit status 2 naming the flag or field.
+#[test]
+fn excitation_evaluate_and_identify_chain_on_the_command_line() {
+    let d = Dir::new();
+    let (t, c) = (d.path("exc-task.json"), d.path("exc-carriage.json"));
+    let out = bin()
+        .args(["excitation", "--task-out"])
+        .arg(&t)
+        .arg("--carriage-out")
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("regressor condition number"));
+    let out = bin()
+        .args(["evaluate", "--task"])
+        .arg(&t)
+        .arg("--carriage")
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plan: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(plan["feasible"], true);
+    let bad = bin()
+        .args(["excitation", "--center", "0.08,-0.08", "--task-out"])
+        .arg(&t)
+        .arg("--carriage-out")
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--center"));
+    // a record of the true robot (friction on every actuator) along the excitation
+    let truth = redres_model::Robot::from_spec(redres_model::suite::calibration_truth(
+        redres_model::Robot::default_prototype().spec(),
+    ))
+    .unwrap();
+    let task = redres_model::Task::from_json(&std::fs::read_to_string(&t).unwrap()).unwrap();
+    let spec: redres_model::CarriageSpec =
+        serde_json::from_str(&std::fs::read_to_string(&c).unwrap()).unwrap();
+    let car = redres_model::Carriage::from_spec(&spec, &task).unwrap();
+    let rec = redres_model::identify::ideal_record(&truth, &task, &car, "r").unwrap();
+    let samples: Vec<Value> = rec
+        .channels
+        .iter()
+        .map(|c| json!({"input": c.input, "t": c.t, "position": c.position, "current": c.current}))
+        .collect();
+    let record = d.json("record.json", &json!({"id": "exc-1", "samples": samples}));
+    let (cal, report) = (d.path("calibrated.json"), d.path("report.json"));
+    let out = bin()
+        .args(["identify", "--inertial", "--record"])
+        .arg(&record)
+        .arg("--out")
+        .arg(&cal)
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = String::from_utf8_lossy(&out.stdout);
+    assert!(summary.contains("regressor condition number"), "{summary}");
+    let robot = redres_model::Robot::from_json(&std::fs::read_to_string(&cal).unwrap()).unwrap();
+    for j in 0..6 {
+        let (got, want) = (robot.actuator(j).coulomb, truth.actuator(j).coulomb);
+        assert!(
+            (got - want).abs() <= 0.05 * want,
+            "input {}: {got} vs {want}",
+            j + 1
+        );
+    }
+    let rep: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(rep["records"][0]["name"], "exc-1");
+    // a record without currents: exit 2, naming the record's field
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&record).unwrap()).unwrap();
+    v["samples"][2].as_object_mut().unwrap().remove("current");
+    let broken = d.json("broken.json", &v);
+    let out = bin()
+        .args(["identify", "--record"])
+        .arg(&broken)
+        .arg("--out")
+        .arg(&cal)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("broken.json") && err.contains("current"),
+        "{err}"
+    );
+}

@@ -109,3 +109,68 @@ fn binary_refuses_a_bad_commissioning_spec() {
         assert!(err.contains(bad), "{bad}: {err}");
     }
 }
+
+/// `--robot TRUE.json`: a robot document that does not load, or a home pose that does not
+/// assemble it, is refused naming what is wrong; a good one serves drives whose current actual
+/// is the mechanism's (at rest at the home pose: the noise only, well under 0.1 A).
+#[tokio::test]
+async fn binary_with_a_true_robot_refuses_bad_documents_and_serves_its_currents() {
+    let dir = std::env::temp_dir().join(format!("rig-sim-robot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("true.json");
+    std::fs::write(
+        &good,
+        serde_json::to_string(redres_model::Robot::default_prototype().spec()).unwrap(),
+    )
+    .unwrap();
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"platform": {"mass": -1}}"#).unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_redres-rig-sim"))
+            .args(["--listen", "127.0.0.1:0"])
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let out = run(&["--robot", bad.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.json"), "{err}");
+    let out = run(&["--robot", good.to_str().unwrap(), "--home", "3,3,0"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("does not assemble"), "{err}");
+    // the good robot: served, and 0x6078 of every drive is the mechanism's at rest
+    let mut child = Command::new(env!("CARGO_BIN_EXE_redres-rig-sim"))
+        .args(["--listen", "127.0.0.1:0", "--commissioned", "--robot"])
+        .arg(&good)
+        .args(["--current-noise", "0.005"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let _guard = Kill(child);
+    let line = tokio::task::spawn_blocking(move || {
+        let mut l = String::new();
+        BufReader::new(stdout).read_line(&mut l).unwrap();
+        l
+    })
+    .await
+    .unwrap();
+    let addr = line
+        .trim()
+        .strip_prefix("listening ")
+        .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
+        .parse()
+        .unwrap();
+    let t = CannelloniTransport::connect(addr).await.unwrap();
+    let (mut m, _ev) = Master::new(Arc::new(t));
+    m.sdo_timeout = Duration::from_secs(2);
+    for node in 1..=6u8 {
+        let d = m.sdo_read(node, 0x6078, 0).await.unwrap();
+        let ma = i16::from_le_bytes([d[0], d[1]]);
+        assert!(ma.abs() < 100, "node {node}: {ma} mA at rest");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
