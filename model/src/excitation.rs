@@ -324,11 +324,7 @@ pub fn excitation_plan(
     let t0 = std::time::Instant::now();
     let opts = ExcitationOptions::default();
     let base = crate::strategies::direct_global(robot, task, settings, ctl)?;
-    let carriage = Carriage {
-        zeta: base.zeta.clone(),
-        zeta_dot: base.zeta_dot.clone(),
-        zeta_ddot: base.zeta_ddot.clone(),
-    };
+    let carriage = base.carriage();
     let (mut plan, status, message) = match design(robot, settings, task, &carriage, false, &opts) {
         Ok((task, carriage, cond, scale)) => (
             Evaluator::new(robot, Actuation::Redundant).plan(

@@ -400,6 +400,16 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// The plan's carriage trajectory (ζ, ζ̇, ζ̈ per sample), e.g. to evaluate it again with
+    /// another robot or to build on it.
+    pub fn carriage(&self) -> crate::Carriage {
+        crate::Carriage {
+            zeta: self.zeta.clone(),
+            zeta_dot: self.zeta_dot.clone(),
+            zeta_ddot: self.zeta_ddot.clone(),
+        }
+    }
+
     /// The violation measure V of this plan (model/docs/MODEL.md §9), from its violations: 0
     /// when feasible; the sum of the current excesses relative to their limits; or, where a
     /// sample is singular, unreachable or outside the travel,

@@ -16,7 +16,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use rand::rngs::OsRng;
 use rand::RngCore;
 use redres_model::excitation::{excitation, ExcitationOptions};
-use redres_model::identify::{identify, Channel, Identification, IdentifyOptions, Recording};
+use redres_model::identify::{identify, Identification, IdentifyOptions, Recording};
 use redres_model::{evaluate, plan, ModelError, Plan, Robot, SolveControl, Strategy};
 use serde::Serialize;
 
@@ -562,7 +562,8 @@ pub fn run_token_new(
 }
 
 /// The records in one file: a stored execution record (`GET /v1/jobs/{id}/executions` item)
-/// or an array of them, as identification's [`Recording`]s.
+/// or an array of them, as identification's [`Recording`]s (each unnamed one named
+/// `FILE#k`). The conversion is the service's (`domain::jobs::recordings`).
 pub fn load_recordings(path: &Path) -> Result<Vec<Recording>, CliError> {
     let file = path.display().to_string();
     let bad = |field: Option<String>, message: String| {
@@ -579,41 +580,25 @@ pub fn load_recordings(path: &Path) -> Result<Vec<Recording>, CliError> {
         serde_json::Value::Array(a) => a,
         other => vec![other],
     };
-    items
-        .iter()
-        .enumerate()
-        .map(|(ri, item)| recording_of(item, &format!("{}#{ri}", path.display())))
-        .collect::<Result<Vec<_>, String>>()
-        .map_err(|m| bad(Some("samples".into()), m))
-}
-
-/// One execution record (JSON) as a [`Recording`] named by its id (or `fallback`).
-pub fn recording_of(item: &serde_json::Value, fallback: &str) -> Result<Recording, String> {
-    let name = item
-        .get("id")
-        .and_then(|v| v.as_str())
-        .unwrap_or(fallback)
-        .to_string();
-    let samples = item
-        .get("samples")
-        .ok_or_else(|| format!("{name}: no samples (an execution record has `samples`)"))?;
-    let drives: Vec<redres_api::DriveSamples> =
-        serde_json::from_value(samples.clone()).map_err(|e| format!("{name}: samples: {e}"))?;
-    let channels = drives
+    let mut records: Vec<redres_api::IdentifyRecord> = items
         .into_iter()
-        .map(|d| {
-            let need = |what: &str, v: Option<Vec<f64>>| {
-                v.ok_or_else(|| format!("{name}: samples[input {}] has no {what}", d.input))
-            };
-            Ok(Channel {
-                input: d.input,
-                position: need("position", d.position.clone())?,
-                current: need("current", d.current.clone())?,
-                t: d.t,
+        .enumerate()
+        .map(|(k, item)| {
+            serde_json::from_value(item).map_err(|e| {
+                bad(
+                    Some(format!("records[{k}]")),
+                    format!("not an execution record: {e}"),
+                )
             })
         })
-        .collect::<Result<Vec<_>, String>>()?;
-    Ok(Recording { name, channels })
+        .collect::<Result<_, _>>()?;
+    for (k, r) in records.iter_mut().enumerate() {
+        r.id.get_or_insert_with(|| format!("{file}#{k}"));
+    }
+    crate::domain::jobs::recordings("records", &records).map_err(|e| match e {
+        crate::domain::jobs::JobError::Invalid(f) => bad(Some(f.field), f.detail),
+        other => CliError::Internal(other.to_string()),
+    })
 }
 
 /// A one-screen summary of an identification.

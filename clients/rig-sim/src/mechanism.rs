@@ -123,7 +123,9 @@ impl Mechanism {
             if self.noise > 0.0 {
                 *v += self.noise * gauss(&mut self.rng);
             }
-            // the drive delivers no more than its limit
+            // the drive delivers no more than its output current limit (EPOS2 Firmware
+            // Specification, 0x6410:02 "Output Current Limit", mA; the prototype's drives are
+            // set to the robot document's `current_peak`, 10 A, model/docs/PARAMETERS.md)
             let lim = self.robot.actuator(j).current_peak;
             *v = v.clamp(-lim, lim);
         }

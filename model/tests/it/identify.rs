@@ -442,11 +442,6 @@ fn the_excitation_strategy_moves_the_carriages_within_every_limit_on_a_given_tas
     }
     // and it excites the parameters: its regressor is well conditioned (direct_global's own
     // carriages, barely moving, give a worse one)
-    let car = |p: &redres_model::Plan| Carriage {
-        zeta: p.zeta.clone(),
-        zeta_dot: p.zeta_dot.clone(),
-        zeta_ddot: p.zeta_ddot.clone(),
-    };
     let base = redres_model::plan(
         &robot,
         &task,
@@ -455,8 +450,8 @@ fn the_excitation_strategy_moves_the_carriages_within_every_limit_on_a_given_tas
         &redres_model::SolveControl::new(),
     )
     .unwrap();
-    let excited = redres_model::excitation::regressor_condition(&robot, &task, &car(&p));
-    let plain = redres_model::excitation::regressor_condition(&robot, &task, &car(&base));
+    let excited = redres_model::excitation::regressor_condition(&robot, &task, &p.carriage());
+    let plain = redres_model::excitation::regressor_condition(&robot, &task, &base.carriage());
     assert!(
         excited.is_finite() && excited < plain,
         "{excited} vs {plain}"

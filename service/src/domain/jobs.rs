@@ -220,55 +220,60 @@ pub fn evaluate(inputs: &Inputs, carriage: &CarriageSpec) -> Result<Vec<u8>, Job
     plan_json(&plan).map_err(|e| JobError::Internal(e.to_string()))
 }
 
+/// Execution records (their `id` and `samples`) as identification's input, the list named
+/// `which` in error paths (`records[1].samples[input 5].current`): a record needs the measured
+/// position and current of every drive. `POST /v1/identify` and `redres identify` alike.
+pub fn recordings(
+    which: &str,
+    list: &[redres_api::IdentifyRecord],
+) -> Result<Vec<redres_model::identify::Recording>, JobError> {
+    use redres_model::identify::{Channel, Recording};
+    list.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let channels = r
+                .samples
+                .iter()
+                .map(|d| {
+                    let need = |what: &str, v: &Option<Vec<f64>>| {
+                        v.clone().ok_or_else(|| {
+                            JobError::Invalid(FieldError {
+                                field: format!("{which}[{i}].samples[input {}].{what}", d.input),
+                                detail: format!(
+                                    "{which}[{i}].samples[input {}]: identification needs the \
+                                     measured {what}",
+                                    d.input
+                                ),
+                            })
+                        })
+                    };
+                    Ok(Channel {
+                        input: d.input,
+                        t: d.t.clone(),
+                        position: need("position", &d.position)?,
+                        current: need("current", &d.current)?,
+                    })
+                })
+                .collect::<Result<Vec<_>, JobError>>()?;
+            Ok(Recording {
+                name: r.id.clone().unwrap_or_else(|| format!("{which}[{i}]")),
+                channels,
+            })
+        })
+        .collect()
+}
+
 /// `POST /v1/identify` on its request: the identification report as JSON bytes. Bad input
 /// (a robot field, a record without positions or currents, a record too poor to identify from)
 /// is an error naming the field as sent (`records[1].samples[input 5].current`).
 pub fn identify(req: redres_api::IdentifyRequest) -> Result<Vec<u8>, JobError> {
-    use redres_model::identify::{Channel, IdentifyOptions, Recording};
+    use redres_model::identify::IdentifyOptions;
     let robot = match req.robot {
         Some(spec) => Robot::from_spec(spec)?,
         None => Robot::default_prototype(),
     };
-    let convert = |which: &str, list: &[redres_api::IdentifyRecord]| {
-        list.iter()
-            .enumerate()
-            .map(|(i, r)| {
-                let channels = r
-                    .samples
-                    .iter()
-                    .map(|d| {
-                        let need = |what: &str, v: &Option<Vec<f64>>| {
-                            v.clone().ok_or_else(|| {
-                                JobError::Invalid(FieldError {
-                                    field: format!(
-                                        "{which}[{i}].samples[input {}].{what}",
-                                        d.input
-                                    ),
-                                    detail: format!(
-                                        "{which}[{i}].samples[input {}]: identification needs \
-                                         the measured {what}",
-                                        d.input
-                                    ),
-                                })
-                            })
-                        };
-                        Ok(Channel {
-                            input: d.input,
-                            t: d.t.clone(),
-                            position: need("position", &d.position)?,
-                            current: need("current", &d.current)?,
-                        })
-                    })
-                    .collect::<Result<Vec<_>, JobError>>()?;
-                Ok(Recording {
-                    name: r.id.clone().unwrap_or_else(|| format!("{which}[{i}]")),
-                    channels,
-                })
-            })
-            .collect::<Result<Vec<_>, JobError>>()
-    };
-    let fit = convert("records", &req.records)?;
-    let check = convert("check", &req.check)?;
+    let fit = recordings("records", &req.records)?;
+    let check = recordings("check", &req.check)?;
     let opts = IdentifyOptions {
         inertial: req.inertial,
         window: req.window.unwrap_or(IdentifyOptions::default().window),

@@ -12,7 +12,7 @@ use redres_api::ExecutionReport;
 use redres_model::eval::{Actuation, Evaluator};
 use redres_model::excitation::{excitation, ExcitationOptions};
 use redres_model::identify::{identify, Channel, IdentifyOptions, Recording};
-use redres_model::{Carriage, Plan, Robot, RobotSpec, Settings, SolveControl, Strategy, Task};
+use redres_model::{Plan, Robot, RobotSpec, Settings, SolveControl, Strategy, Task};
 use redres_rig_sim::mechanism::Mechanism;
 use redres_rig_sim::Rig;
 
@@ -205,11 +205,7 @@ async fn plan_execute_identify_and_plan_again_on_a_rig_with_a_different_true_rob
         pose_dot: p3.pose_dot.clone(),
         pose_ddot: p3.pose_ddot.clone(),
     };
-    let car3 = Carriage {
-        zeta: p3.zeta.clone(),
-        zeta_dot: p3.zeta_dot.clone(),
-        zeta_ddot: p3.zeta_ddot.clone(),
-    };
+    let car3 = p3.carriage();
     let p3_again = Evaluator::new(&calibrated, Actuation::Redundant).plan(
         &task3,
         &car3,
